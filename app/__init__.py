@@ -1,0 +1,1 @@
+"""The hybridpm browser application (viser)."""

@@ -1,0 +1,230 @@
+"""Numerical forward kinematics: Newton-Raphson on the six pose unknowns.
+
+The leg constraints of :mod:`hybridpm.jacobian` are solved for the pose with the analytic
+Jacobian J_x E, where E maps Euler-angle rates to the angular velocity, vectorised over a
+batch.  A solution counts only if its residual is below tolerance, it is not near a
+singularity of the first kind, and its inverse kinematics gives back the inputs (the motor
+constraint alone cannot tell a leg from its mirror image through the radial axis).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .design import Design
+from .jacobian import (
+    SINGULARITY_TOL,
+    LegState,
+    _directions,
+    _jx_rows,
+    constraint_residuals,
+    motor_normals,
+    singularity,
+)
+from .kinematics import inverse_kinematics
+from .pose import as_batch, euler_rate_matrix, pose_distance, wrap_angle
+
+#: Residual tolerance of a converged solve, relative to the characteristic length.
+RESIDUAL_TOL = 1e-12
+MAX_ITERATIONS = 50
+#: Largest Newton step, in characteristic lengths and in radians, to stay in the basin.
+_MAX_STEP = 0.5
+
+
+@dataclass(frozen=True)
+class FKResult:
+    """Forward kinematics solutions with convergence information.
+
+    Attributes
+    ----------
+    pose : array (6,) or (N, 6)
+        The poses (x, y, z, roll, pitch, yaw), NaN where ``converged`` is False.
+    converged : bool or array (N,)
+        True only for a solution that satisfies every constraint, reproduces the inputs
+        and is not near a singularity.
+    iterations : int or array (N,)
+        Newton iterations used.
+    residual : float or array (N,)
+        Largest constraint residual (length units) at the last iterate.
+    status : str or array (N,)
+        "converged", "not converged", "singular" or "wrong branch".
+    """
+
+    pose: np.ndarray
+    converged: np.ndarray
+    iterations: np.ndarray
+    residual: np.ndarray
+    status: np.ndarray
+
+
+def home_guess(design: Design, actuators: np.ndarray) -> np.ndarray:
+    """A home-like start pose (0, 0, mean piston length, 0, 0, 0) for actuators (N, 6)."""
+    guess = np.zeros((actuators.shape[0], 6))
+    guess[:, 2] = np.mean(actuators[:, 3:], axis=1)
+    return guess
+
+
+def _validate_actuators(design: Design, actuators) -> tuple[np.ndarray, bool]:
+    act, single = as_batch(actuators, 6, "actuators")
+    if not np.all(np.isfinite(act)):
+        raise ValueError("actuators must be finite")
+    if np.any(act[:, 3:] <= 0):
+        raise ValueError("piston lengths must be positive")
+    return act, single
+
+
+def forward_kinematics(
+    design: Design,
+    actuators,
+    guess=None,
+    *,
+    all_modes: bool = False,
+    max_iterations: int = MAX_ITERATIONS,
+) -> FKResult:
+    """Platform poses for actuator values by Newton-Raphson.
+
+    Parameters
+    ----------
+    design : Design
+    actuators : array (6,) or (N, 6)
+        Motors 1..3 (radians) and pistons 1..3 (length).
+    guess : array (6,) or (N, 6), optional
+        Start poses; default :func:`home_guess`.
+    all_modes : bool
+        Return every distinct assembly mode found from many starts for one actuator
+        vector, sorted by distance to ``guess`` (``pose`` is then (M, 6)).
+
+    Returns
+    -------
+    FKResult
+    """
+    act, single = _validate_actuators(design, actuators)
+    if guess is None:
+        start = home_guess(design, act)
+    else:
+        start, _ = as_batch(guess, 6, "guess")
+        if not np.all(np.isfinite(start)):
+            raise ValueError("guess must be finite")
+        start = np.broadcast_to(start, act.shape).copy()
+    if all_modes:
+        if act.shape[0] != 1:
+            raise ValueError("all_modes takes one actuator vector")
+        return assembly_modes(design, act[0], start[0])
+    result = _newton(design, act, start, max_iterations)
+    if single:
+        pose, conv, its, res, status = (np.asarray(f)[0] for f in _fields(result))
+        return FKResult(pose, bool(conv), int(its), float(res), str(status))
+    return result
+
+
+def _fields(r: FKResult):
+    return r.pose, r.converged, r.iterations, r.residual, r.status
+
+
+def _newton(design: Design, act: np.ndarray, start: np.ndarray, max_iterations: int) -> FKResult:
+    n = act.shape[0]
+    length = design.characteristic_length
+    tol = RESIDUAL_TOL * length
+    normals = motor_normals(act[:, :3])
+    pistons = act[:, 3:]
+    pose = start.copy()
+    iterations = np.zeros(n, dtype=int)
+    residual = np.full(n, np.inf)
+    active = np.arange(n)
+    for it in range(max_iterations + 1):
+        p = pose[active]
+        state = LegState(design, p)
+        f = constraint_residuals(state, normals[active], pistons[active])
+        res = np.max(np.abs(f), axis=1)
+        residual[active] = res
+        keep = res > tol
+        if it == max_iterations or not keep.any():
+            break
+        active, p, f, state = active[keep], p[keep], f[keep], _take(state, keep)
+        jac = _jx_rows(state, _directions(state, normals[active]))
+        jac[:, :, 3:] = np.matmul(jac[:, :, 3:], euler_rate_matrix(p))
+        bad = ~np.all(np.isfinite(jac), axis=(1, 2))
+        jac[bad] = np.eye(6)
+        try:
+            step = -np.linalg.solve(jac, f[:, :, None])[:, :, 0]
+        except np.linalg.LinAlgError:
+            step = _safe_solve(jac, f)
+        # Scale down steps that would leave the basin of the current estimate.
+        size = np.maximum(
+            np.max(np.abs(step[:, :3]), axis=1) / length, np.max(np.abs(step[:, 3:]), axis=1)
+        )
+        step *= np.minimum(1.0, _MAX_STEP / np.maximum(size, 1e-300))[:, None]
+        pose[active] = p + step
+        iterations[active] += 1
+    return _classify(design, act, pose, iterations, residual, tol)
+
+
+def _safe_solve(jac: np.ndarray, f: np.ndarray) -> np.ndarray:
+    """Newton steps where some Jacobians are exactly singular: pseudo-inverse steps."""
+    return -np.einsum("nij,nj->ni", np.linalg.pinv(jac), f)
+
+
+def _take(state: LegState, mask: np.ndarray) -> LegState:
+    out = LegState.__new__(LegState)
+    for name in LegState.__slots__:
+        setattr(out, name, getattr(state, name)[mask])
+    return out
+
+
+def _classify(design, act, pose, iterations, residual, tol) -> FKResult:
+    n = act.shape[0]
+    status = np.full(n, "not converged", dtype=object)
+    solved = np.isfinite(residual) & (residual <= tol) & np.all(np.isfinite(pose), axis=1)
+    if solved.any():
+        idx = np.flatnonzero(solved)
+        pose[idx, 3:] = wrap_angle(pose[idx, 3:])
+        back = inverse_kinematics(design, pose[idx])
+        motor_err = np.max(np.abs(wrap_angle(back[:, :3] - act[idx, :3])), axis=1)
+        piston_err = np.max(np.abs(back[:, 3:] - act[idx, 3:]), axis=1)
+        branch_ok = (motor_err < 1e-6) & (piston_err <= 10 * tol)
+        cls = singularity(design, pose[idx], SINGULARITY_TOL)
+        cls = np.atleast_1d(cls)
+        singular = cls != "none"
+        status[idx] = np.where(
+            ~branch_ok, "wrong branch", np.where(singular, "singular", "converged")
+        )
+    converged = status == "converged"
+    out_pose = np.where(converged[:, None], pose, np.nan)
+    return FKResult(out_pose, converged, iterations, residual, status.astype(str))
+
+
+def assembly_modes(
+    design: Design, actuators, guess=None, *, starts: int = 4000, seed: int = 0
+) -> FKResult:
+    """All distinct assembly modes found from many random starts for one actuator vector.
+
+    Starts are drawn over positions within twice the longest piston and all orientations;
+    solutions closer than 1e-6 characteristic lengths are merged.  The result is sorted by
+    :func:`~hybridpm.pose.pose_distance` to ``guess`` (default the home-like guess).
+    """
+    act, _ = _validate_actuators(design, actuators)
+    act = act[:1]
+    if guess is None:
+        guess = home_guess(design, act)[0]
+    guess = np.asarray(guess, dtype=float)
+    rng = np.random.default_rng(seed)
+    reach = 2.0 * float(np.max(act[0, 3:]))
+    starts_arr = np.empty((starts, 6))
+    starts_arr[:, :2] = rng.uniform(-reach, reach, (starts, 2))
+    starts_arr[:, 2] = rng.uniform(0.0, reach, starts)
+    starts_arr[:, 3:] = rng.uniform(-np.pi, np.pi, (starts, 3))
+    starts_arr[0] = guess
+    result = _newton(design, np.repeat(act, starts, axis=0), starts_arr, MAX_ITERATIONS)
+    length = design.characteristic_length
+    keep: list[int] = []
+    for i in np.flatnonzero(result.converged):
+        p = result.pose[i]
+        if all(pose_distance(p, result.pose[j], length) > 1e-6 * length for j in keep):
+            keep.append(i)
+    idx = np.array(keep, dtype=int)
+    if idx.size:
+        dist = pose_distance(result.pose[idx], np.broadcast_to(guess, (idx.size, 6)), length)
+        idx = idx[np.argsort(np.atleast_1d(dist), kind="stable")]
+    return FKResult(*(np.asarray(f)[idx] for f in _fields(result)))

@@ -1,0 +1,187 @@
+"""Closed-form inverse kinematics (thesis eq. 4.5), leg joint values and reachability.
+
+Actuator vectors hold (theta_1, theta_2, theta_3, L_1, L_2, L_3): the motor angles of legs
+1, 3, 5 in radians, then the piston lengths of legs 2, 4, 6 in the unit of the radii.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .design import (
+    ACTUATOR_NAMES,
+    BRANCH_ANGLES,
+    MOTOR_LEGS,
+    PISTON_LEGS,
+    RADIAL_AXES,
+    TANGENT_AXES,
+    Design,
+)
+from .pose import as_batch, platform_anchors, rotation_matrix
+
+# Chunk size that keeps the temporaries of a large batch in cache.
+_CHUNK = 1 << 15
+_SIN_M = np.sin(BRANCH_ANGLES[MOTOR_LEGS])[:, None]
+_COS_M = np.cos(BRANCH_ANGLES[MOTOR_LEGS])[:, None]
+
+
+def inverse_kinematics(design: Design, poses) -> np.ndarray:
+    """Actuator values that put the platform at ``poses``.
+
+    Parameters
+    ----------
+    design : Design
+    poses : array (6,) or (N, 6)
+        (x, y, z, roll, pitch, yaw), lengths in the unit of the radii, angles in radians.
+
+    Returns
+    -------
+    array (6,) or (N, 6)
+        Motors 1..3 (radians, in (-pi, pi]) and pistons 1..3 (length).
+    """
+    arr, single = as_batch(poses, 6)
+    out = np.empty_like(arr)
+    for start in range(0, arr.shape[0], _CHUNK):
+        _ik_chunk(design, arr[start : start + _CHUNK], out[start : start + _CHUNK])
+    return out[0] if single else out
+
+
+def _ik_chunk(design: Design, poses: np.ndarray, out: np.ndarray) -> None:
+    # The anchors lie in the platform plane z' = 0, so only the first two columns of R
+    # are needed; legs are laid out along the first axis to vectorise over them.
+    x, y, z, roll, pitch, yaw = poses.T
+    cr, sr = np.cos(roll), np.sin(roll)
+    cp, sp = np.cos(pitch), np.sin(pitch)
+    cy, sy = np.cos(yaw), np.sin(yaw)
+    spsr = sp * sr
+    r00, r10, r20 = cy * cp, sy * cp, -sp
+    r01, r11, r21 = cy * spsr - sy * cr, sy * spsr + cy * cr, cp * sr
+    p = design.platform_points
+    px, py = p[:, 0:1], p[:, 1:2]
+    ax = x + px * r00 + py * r01
+    ay = y + px * r10 + py * r11
+    az = z + px * r20 + py * r21
+    m, k = MOTOR_LEGS, PISTON_LEGS
+    out[:, 0:3] = np.arctan2(az[m], _SIN_M * ax[m] - _COS_M * ay[m]).T
+    B = design.base_points
+    out[:, 3:6] = np.sqrt((ax[k] - B[k, 0:1]) ** 2 + (ay[k] - B[k, 1:2]) ** 2 + az[k] ** 2).T
+
+
+def leg_vectors(design: Design, poses) -> np.ndarray:
+    """Leg vectors A_v - B_v from the U-joint to the spherical joint, (6, 3) or (N, 6, 3)."""
+    return platform_anchors(design.platform_points, poses) - design.base_points
+
+
+def leg_joints(design: Design, poses) -> np.ndarray:
+    """Joint values (a13, a24, a35) of every leg, shape (6, 3) or (N, 6, 3).
+
+    a13 is the rotation about the radial axis (radians; the motor angle on legs 1, 3, 5),
+    a24 the angle between the radial axis and the leg (radians), a35 the leg length.
+    """
+    d = leg_vectors(design, poses)
+    a35 = np.linalg.norm(d, axis=-1)
+    radial = np.sum(d * RADIAL_AXES, axis=-1)
+    tangent = np.sum(d * TANGENT_AXES, axis=-1)
+    a13 = np.arctan2(d[..., 2], tangent)
+    a24 = np.arctan2(np.hypot(tangent, d[..., 2]), radial)
+    return np.stack([a13, a24, a35], axis=-1)
+
+
+@dataclass(frozen=True)
+class Reachability:
+    """Which limits a batch of poses violates.
+
+    Attributes
+    ----------
+    ok : array (N,) of bool
+        True where every actuator and joint is inside its limits.
+    violations : dict
+        Name of a limit (``"Pose"``, ``"Motor 2"``, ``"Piston 1"``, ``"Leg 1 length"``,
+        ``"Leg 3 U-joint"``, ``"Leg 4 spherical joint"``, ...) -> (N,) bool, True where
+        that limit is violated; only limits violated somewhere are listed.
+    """
+
+    ok: np.ndarray
+    violations: dict
+    _values: dict
+
+    def reasons(self, index: int = 0) -> list[str]:
+        """Readable reasons why pose ``index`` is unreachable (empty when it is reachable).
+
+        Each names the limit, the value (degrees or length) and the bound it broke.
+        """
+        out = []
+        for name, mask in self.violations.items():
+            if not mask[index]:
+                continue
+            if name == "Pose":
+                out.append("Pose: not finite")
+                continue
+            value, (lo, hi), fmt = self._values[name]
+            v = value[index]
+            text = fmt.format(v)
+            bound = (
+                f"below the minimum {fmt.format(lo)}"
+                if v < lo
+                else (f"above the maximum {fmt.format(hi)}")
+            )
+            out.append(f"{name}: {text} is {bound}")
+        return out
+
+
+def reachability(design: Design, poses) -> Reachability:
+    """Check actuator ranges and passive joint limits for poses (6,) or (N, 6).
+
+    Angles are reported in degrees, lengths in the unit of the radii.
+    """
+    arr, _ = as_batch(poses, 6)
+    n = arr.shape[0]
+    finite = np.all(np.isfinite(arr), axis=1)
+    safe = np.where(finite[:, None], arr, design.reset_pose)
+    joints = leg_joints(design, safe).reshape(n, 6, 3)
+    act = inverse_kinematics(design, safe).reshape(n, 6)
+    cone = sphere_angles(design, safe).reshape(n, 6)
+    deg = np.degrees
+    angle, length = "{:.2f} deg", "{:.2f}"
+    values: dict[str, tuple[np.ndarray, tuple[float, float], str]] = {}
+    for i, name in enumerate(ACTUATOR_NAMES[:3]):
+        values[name] = (deg(act[:, i]), tuple(deg(design.motor_range)), angle)
+    for i, name in enumerate(ACTUATOR_NAMES[3:]):
+        values[name] = (act[:, 3 + i], design.piston_range, length)
+    for v in MOTOR_LEGS:
+        values[f"Leg {v + 1} length"] = (joints[:, v, 2], design.leg_length_range, length)
+    for v in range(6):
+        values[f"Leg {v + 1} U-joint"] = (
+            deg(joints[:, v, 1]),
+            tuple(deg(design.ujoint_range)),
+            angle,
+        )
+    for v in range(6):
+        values[f"Leg {v + 1} spherical joint"] = (
+            deg(cone[:, v]),
+            (0.0, float(deg(design.sphere_cone))),
+            angle,
+        )
+    violations: dict[str, np.ndarray] = {}
+    if not finite.all():
+        violations["Pose"] = ~finite
+    for name, (value, (lo, hi), _) in values.items():
+        bad = finite & ~((value >= lo) & (value <= hi))
+        if bad.any():
+            violations[name] = bad
+    ok = np.ones(n, dtype=bool)
+    for mask in violations.values():
+        ok &= ~mask
+    return Reachability(ok=ok, violations=violations, _values=values)
+
+
+def sphere_angles(design: Design, poses) -> np.ndarray:
+    """Angle between each leg and the platform normal (radians), (6,) or (N, 6)."""
+    arr, single = as_batch(poses, 6)
+    d = leg_vectors(design, arr)
+    normal = rotation_matrix(arr)[:, :, 2]
+    cos = np.sum(d * normal[:, None, :], axis=-1) / np.linalg.norm(d, axis=-1)
+    ang = np.arccos(np.clip(cos, -1.0, 1.0))
+    return ang[0] if single else ang

@@ -1,0 +1,99 @@
+"""Closed-form inverse kinematics, leg joints and reachability."""
+
+import numpy as np
+from conftest import DEFAULT, IMIDAS, random_poses, reachable_poses
+from hypothesis import given
+
+from hybridpm import Design, inverse_kinematics, leg_joints, reachability
+from hybridpm.pose import platform_anchors
+
+
+def test_imidas_figure_a3_example():
+    act = inverse_kinematics(Design(1500, 2000, 4000), [0, 1, 2796, 0, 0, 0])
+    assert [f"{v:.2f}" for v in np.degrees(act[:3])] == ["90.00", "89.98", "90.02"]
+    assert [f"{v:.2f}" for v in act[3:]] == ["2796.00"] * 3
+
+
+def test_home_pose_reads_90_degrees_and_the_height():
+    for design in (DEFAULT, IMIDAS):
+        for h in (0.5 * design.stroke, design.stroke, 1.4 * design.stroke):
+            act = inverse_kinematics(design, [0, 0, h, 0, 0, 0])
+            np.testing.assert_allclose(act, [np.pi / 2] * 3 + [h] * 3, rtol=1e-15)
+
+
+def test_vectorised_ik_matches_a_direct_evaluation():
+    # An independent evaluation: anchors by matrices, then the reference formulas.
+    poses = random_poses(DEFAULT, 200, seed=1)
+    act = inverse_kinematics(DEFAULT, poses)
+    A = platform_anchors(DEFAULT.platform_points, poses)
+    beta = np.radians([90, 210, 330])
+    for k, v in enumerate([0, 2, 4]):
+        c, s = np.cos(beta[k]), np.sin(beta[k])
+        theta = np.arctan2(A[:, v, 2], s * A[:, v, 0] - c * A[:, v, 1])
+        np.testing.assert_allclose(act[:, k], theta, rtol=1e-13)
+    for k, v in enumerate([1, 3, 5]):
+        L = np.linalg.norm(A[:, v] - DEFAULT.base_points[v], axis=1)
+        np.testing.assert_allclose(act[:, 3 + k], L, rtol=1e-13)
+    for i in (0, 57, 199):
+        np.testing.assert_allclose(inverse_kinematics(DEFAULT, poses[i]), act[i], rtol=1e-14)
+
+
+def test_large_batches_cross_chunks():
+    poses = np.repeat(random_poses(DEFAULT, 3), 40000, axis=0)
+    act = inverse_kinematics(DEFAULT, poses)
+    np.testing.assert_allclose(act[-1], inverse_kinematics(DEFAULT, poses[-1]))
+
+
+@given(reachable_poses())
+def test_leg_model_rebuilds_the_anchors(pose):
+    j = leg_joints(DEFAULT, pose)
+    a13, a24, a35 = j.T
+    beta = np.radians([90, 90, 210, 210, 330, 330])
+    c, s = np.cos(beta), np.sin(beta)
+    e4 = (
+        (np.sin(a24) * np.cos(a13))[:, None] * np.stack([s, -c, 0 * c], 1)
+        + (np.sin(a24) * np.sin(a13))[:, None] * np.array([0, 0, 1.0])
+        + np.cos(a24)[:, None] * np.stack([c, s, 0 * c], 1)
+    )
+    A = DEFAULT.base_points + a35[:, None] * e4
+    np.testing.assert_allclose(A, platform_anchors(DEFAULT.platform_points, pose), atol=1e-9)
+    act = inverse_kinematics(DEFAULT, pose)
+    np.testing.assert_allclose(j[[0, 2, 4], 0], act[:3], rtol=1e-12)
+    np.testing.assert_allclose(j[[1, 3, 5], 2], act[3:], rtol=1e-12)
+
+
+def test_reset_pose_is_reachable():
+    r = reachability(DEFAULT, DEFAULT.reset_pose)
+    assert r.ok.tolist() == [True] and r.reasons(0) == []
+
+
+def test_reachability_names_each_violation():
+    d = DEFAULT
+    poses = np.array(
+        [
+            [0, 0, 3200, 0, 0, 0],  # every piston and passive leg too long
+            [0, 0, 800, 0, 0, 0],  # every piston too short
+            [0, 0, 2000, 0, 0, 0],  # fine
+            [np.nan, 0, 2000, 0, 0, 0],
+            [0, 0, 2000, 1.2, 0, 0],  # tilted past the spherical-joint cone
+        ]
+    )
+    r = reachability(d, poses)
+    assert r.ok.tolist() == [False, False, True, False, False]
+    assert any(t.startswith("Piston 1: 3200.00 is above the maximum 3000.00") for t in r.reasons(0))
+    assert any(t.startswith("Leg 1 length") for t in r.reasons(0))
+    assert any(t.startswith("Piston 3: 800.00 is below the minimum 1000.00") for t in r.reasons(1))
+    assert r.reasons(3) == ["Pose: not finite"]
+    assert any("spherical joint" in t for t in r.reasons(4))
+
+
+def test_motor_and_ujoint_limits():
+    d = DEFAULT
+    # Shift the platform along +y: leg 1 tilts towards its radial axis, its U-joint
+    # angle a24 leaves (30, 150) degrees and motor 1 stays at 90 degrees.
+    r = reachability(d, [0, 2000, 1000, 0, 0, 0])
+    names = {t.split(":")[0] for t in r.reasons(0)}
+    assert "Leg 1 U-joint" in names and "Motor 1" not in names
+    # Sideways along the tangent of leg 1 (+x) turns motor 1 down to about 11 degrees.
+    r = reachability(d, [1000, 0, 200, 0, 0, 0])
+    assert any(t.startswith("Motor 1: 11.31 deg is below the minimum 15.00 deg") for t in r.reasons(0))
