@@ -183,8 +183,8 @@ def violations(lambda_: int, dof: int, platforms: int, platform_joints: int) -> 
         j, b = int(nums["joints"]), int(nums["branches"])
         most = int(nums["joints_per_branch"]) + (int(nums["extra_joints"]) > 0)
         out.append(
-            f"a branch holds at most {MAX_BRANCH_JOINTS} joints, but j = {j} joints on "
-            f"b = {b} branches puts {most} on some branch"
+            f"branch limit (at most {MAX_BRANCH_JOINTS} joints on a branch) fails: j = {j} "
+            f"joints on b = {b} branches puts {most} on some branch"
         )
     return tuple(out)
 
