@@ -3,8 +3,8 @@
 The leg constraints of :mod:`hybridpm.jacobian` are solved for the pose with the analytic
 Jacobian J_x E, where E maps Euler-angle rates to the angular velocity, vectorised over a
 batch.  A solution counts only if its residual is below tolerance, it is not near a
-singularity of the first kind, and its inverse kinematics gives back the inputs (the motor
-constraint alone cannot tell a leg from its mirror image through the radial axis).
+singularity, and its inverse kinematics gives back the inputs (the motor constraint alone
+cannot tell a leg from its mirror image through the radial axis).
 """
 
 from __future__ import annotations
@@ -19,12 +19,13 @@ from .jacobian import (
     LegState,
     _directions,
     _jx_rows,
+    _motor_jq,
     constraint_residuals,
+    motor_inplane,
     motor_normals,
-    singularity,
+    singularity_codes,
 )
-from .kinematics import inverse_kinematics
-from .pose import as_batch, euler_rate_matrix, pose_distance, wrap_angle
+from .pose import _euler_rate, as_batch, pose_distance, wrap_angle
 
 #: Residual tolerance of a converged solve, relative to the characteristic length.
 RESIDUAL_TOL = 1e-12
@@ -128,42 +129,54 @@ def _newton(design: Design, act: np.ndarray, start: np.ndarray, max_iterations: 
     length = design.characteristic_length
     tol = RESIDUAL_TOL * length
     normals = motor_normals(act[:, :3])
+    inplane = motor_inplane(act[:, :3])
     pistons = act[:, 3:]
     pose = start.copy()
     iterations = np.zeros(n, dtype=int)
     residual = np.full(n, np.inf)
+    # Jacobians at the converged iterates, kept for the singularity test.
+    jx_final = np.full((n, 6, 6), np.nan)
+    jq_final = np.full((n, 3), np.nan)
     active = np.arange(n)
+    p = pose
     for it in range(max_iterations + 1):
-        p = pose[active]
         state = LegState(design, p)
         f = constraint_residuals(state, normals[active], pistons[active])
         res = np.max(np.abs(f), axis=1)
         residual[active] = res
-        keep = res > tol
-        if it == max_iterations or not keep.any():
+        jx = _jx_rows(state, _directions(state, normals[active]))
+        done = ~(res > tol)
+        if done.any():
+            idx = active[done]
+            jx_final[idx] = jx[done]
+            jq_final[idx] = _motor_jq(_take(state, done), inplane[idx])
+            if done.all() or it == max_iterations:
+                break
+            keep = ~done
+            active, p, f, jx = active[keep], p[keep], f[keep], jx[keep]
+        elif it == max_iterations:
             break
-        active, p, f, state = active[keep], p[keep], f[keep], _take(state, keep)
-        jac = _jx_rows(state, _directions(state, normals[active]))
-        jac[:, :, 3:] = np.matmul(jac[:, :, 3:], euler_rate_matrix(p))
-        bad = ~np.all(np.isfinite(jac), axis=(1, 2))
-        jac[bad] = np.eye(6)
-        try:
-            step = -np.linalg.solve(jac, f[:, :, None])[:, :, 0]
-        except np.linalg.LinAlgError:
-            step = _safe_solve(jac, f)
+        jx[:, :, 3:] = np.matmul(jx[:, :, 3:], _euler_rate(p[:, 4], p[:, 5]))
+        step = _newton_step(jx, f)
         # Scale down steps that would leave the basin of the current estimate.
         size = np.maximum(
             np.max(np.abs(step[:, :3]), axis=1) / length, np.max(np.abs(step[:, 3:]), axis=1)
         )
         step *= np.minimum(1.0, _MAX_STEP / np.maximum(size, 1e-300))[:, None]
-        pose[active] = p + step
+        p = p + step
+        pose[active] = p
         iterations[active] += 1
-    return _classify(design, act, pose, iterations, residual, tol)
+    return _classify(design, act, pose, iterations, residual, tol, jx_final, jq_final)
 
 
-def _safe_solve(jac: np.ndarray, f: np.ndarray) -> np.ndarray:
-    """Newton steps where some Jacobians are exactly singular: pseudo-inverse steps."""
-    return -np.einsum("nij,nj->ni", np.linalg.pinv(jac), f)
+def _newton_step(jac: np.ndarray, f: np.ndarray) -> np.ndarray:
+    """Newton steps -J^-1 f; pseudo-inverse steps where some J are singular or not finite."""
+    try:
+        return -np.linalg.solve(jac, f[:, :, None])[:, :, 0]
+    except np.linalg.LinAlgError:
+        bad = ~np.all(np.isfinite(jac), axis=(1, 2))
+        jac = np.where(bad[:, None, None], np.eye(6), jac)
+        return -np.einsum("nij,nj->ni", np.linalg.pinv(jac), np.where(bad[:, None], 0.0, f))
 
 
 def _take(state: LegState, mask: np.ndarray) -> LegState:
@@ -173,26 +186,23 @@ def _take(state: LegState, mask: np.ndarray) -> LegState:
     return out
 
 
-def _classify(design, act, pose, iterations, residual, tol) -> FKResult:
+def _classify(design, act, pose, iterations, residual, tol, jx, jq) -> FKResult:
     n = act.shape[0]
-    status = np.full(n, "not converged", dtype=object)
-    solved = np.isfinite(residual) & (residual <= tol) & np.all(np.isfinite(pose), axis=1)
+    status = np.full(n, "not converged", dtype="<U13")
+    solved = (residual <= tol) & np.all(np.isfinite(pose), axis=1)
     if solved.any():
         idx = np.flatnonzero(solved)
         pose[idx, 3:] = wrap_angle(pose[idx, 3:])
-        back = inverse_kinematics(design, pose[idx])
-        motor_err = np.max(np.abs(wrap_angle(back[:, :3] - act[idx, :3])), axis=1)
-        piston_err = np.max(np.abs(back[:, 3:] - act[idx, 3:]), axis=1)
-        branch_ok = (motor_err < 1e-6) & (piston_err <= 10 * tol)
-        cls = singularity(design, pose[idx], SINGULARITY_TOL)
-        cls = np.atleast_1d(cls)
-        singular = cls != "none"
+        # A motor anchor satisfying A . n(theta) = 0 lies at (A . w) w + (radial part):
+        # the closed-form IK reads theta back only when A . w > 0, else theta + pi.
+        branch_ok = np.all(jq[idx] > 0, axis=1)
+        codes = singularity_codes(jx[idx], jq[idx], design.characteristic_length, SINGULARITY_TOL)
         status[idx] = np.where(
-            ~branch_ok, "wrong branch", np.where(singular, "singular", "converged")
+            ~branch_ok, "wrong branch", np.where(codes > 0, "singular", "converged")
         )
     converged = status == "converged"
     out_pose = np.where(converged[:, None], pose, np.nan)
-    return FKResult(out_pose, converged, iterations, residual, status.astype(str))
+    return FKResult(out_pose, converged, iterations, residual, status)
 
 
 def assembly_modes(

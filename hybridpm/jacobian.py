@@ -80,8 +80,19 @@ def constraint_residuals(state: LegState, normals: np.ndarray, pistons: np.ndarr
     return np.concatenate([motor, state.length[:, 3:] - pistons], axis=1)
 
 
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cross products of (..., 3) arrays (``np.cross`` costs several times more on small ones)."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
 def _jx_rows(state: LegState, directions: np.ndarray) -> np.ndarray:
-    return np.concatenate([directions, np.cross(state.arm, directions)], axis=2)
+    return np.concatenate([directions, cross(state.arm, directions)], axis=2)
+
+
+def _motor_jq(state: LegState, inplane: np.ndarray) -> np.ndarray:
+    return np.einsum("nki,nki->nk", state.anchor[:, :3], inplane)
 
 
 def constraint_jacobians(design: Design, poses, actuators=None) -> tuple[np.ndarray, np.ndarray]:
@@ -110,7 +121,7 @@ def constraint_jacobians(design: Design, poses, actuators=None) -> tuple[np.ndar
     state = LegState(design, arr)
     theta = act[:, :3]
     jx = _jx_rows(state, _directions(state, motor_normals(theta)))
-    motor_q = np.einsum("nki,nki->nk", state.anchor[:, :3], motor_inplane(theta))
+    motor_q = _motor_jq(state, motor_inplane(theta))
     jq = np.concatenate([motor_q, np.ones_like(motor_q)], axis=1)
     return (jx[0], jq[0]) if single else (jx, jq)
 
@@ -184,16 +195,34 @@ def conditioning(design: Design, poses) -> tuple[np.ndarray, np.ndarray]:
     return inv_cond, sv[..., -1]
 
 
+def singularity_codes(jx: np.ndarray, motor_jq: np.ndarray, length: float, tol: float) -> np.ndarray:
+    """Singularity class indices into ``SINGULARITY_CLASSES`` for J_x (N, 6, 6) and the
+    motor entries of J_q (N, 3), with rotations weighted by ``length``.
+    """
+    jx_h = jx.copy()
+    jx_h[:, :, 3:] /= length
+    # sigma_min >= |det| / sigma_max^5 and sigma_max <= |J|_F, so a matrix with
+    # |det| >= tol |J|_F^6 is surely regular; only the others need the SVD.
+    fro2 = np.einsum("nij,nij->n", jx_h, jx_h)
+    with np.errstate(invalid="ignore", over="ignore"):
+        unsure = ~(np.abs(np.linalg.det(jx_h)) >= tol * fro2**3)
+    first = np.zeros(jx.shape[0], dtype=bool)
+    if unsure.any():
+        sub = jx_h[unsure]
+        finite = np.all(np.isfinite(sub), axis=(1, 2))
+        sv = np.linalg.svd(np.where(finite[:, None, None], sub, 0.0), compute_uv=False)
+        first[unsure] = ~finite | ~(sv[:, -1] >= tol * sv[:, 0])
+    second = ~(np.min(np.abs(motor_jq), axis=1) >= tol * length)
+    return first.astype(int) + 2 * second.astype(int)
+
+
 def singularity(design: Design, poses, tol: float = SINGULARITY_TOL):
     """Singularity class of poses: "none", "first kind", "second kind" or "combined".
 
     Returns a string for one pose or an array of strings (N,).
     """
-    jx, jq = constraint_jacobians(design, poses)
-    jx = jx.copy()
-    jx[..., :, 3:] /= design.characteristic_length
-    sv = np.linalg.svd(jx, compute_uv=False)
-    first = sv[..., -1] < tol * sv[..., 0]
-    second = np.min(np.abs(jq[..., :3]), axis=-1) < tol * design.characteristic_length
-    names = np.asarray(SINGULARITY_CLASSES)[first.astype(int) + 2 * second.astype(int)]
-    return str(names) if names.ndim == 0 else names
+    arr, single = as_batch(poses, 6)
+    jx, jq = constraint_jacobians(design, arr)
+    codes = singularity_codes(jx, jq[:, :3], design.characteristic_length, tol)
+    names = np.asarray(SINGULARITY_CLASSES)[codes]
+    return str(names[0]) if single else names

@@ -19,10 +19,11 @@ from .design import (
     TANGENT_AXES,
     Design,
 )
+from .parallel import for_chunks
 from .pose import as_batch, platform_anchors, rotation_matrix
 
 # Chunk size that keeps the temporaries of a large batch in cache.
-_CHUNK = 1 << 15
+_CHUNK = 1 << 13
 _SIN_M = np.sin(BRANCH_ANGLES[MOTOR_LEGS])[:, None]
 _COS_M = np.cos(BRANCH_ANGLES[MOTOR_LEGS])[:, None]
 
@@ -43,30 +44,52 @@ def inverse_kinematics(design: Design, poses) -> np.ndarray:
     """
     arr, single = as_batch(poses, 6)
     out = np.empty_like(arr)
-    for start in range(0, arr.shape[0], _CHUNK):
-        _ik_chunk(design, arr[start : start + _CHUNK], out[start : start + _CHUNK])
+    for_chunks(lambda s: _ik_chunk(design, arr[s], out[s]), arr.shape[0], _CHUNK)
     return out[0] if single else out
 
 
+def _ik_weights(design: Design) -> np.ndarray:
+    """Matrix W (15, 10) with W [x, y, z, r00, r01, r10, r11, r20, r21, 1] = the IK inputs.
+
+    The anchors lie in the platform plane z' = 0, so only the first two columns r_i0, r_i1
+    of R enter.  The 15 outputs are, per motor leg, s d_x - c d_y and d_z, then per piston
+    leg d_x, d_y, d_z of the leg vector d = A - B.
+    """
+    if "ik_weights" not in design._cache:
+        p, B = design.platform_points, design.base_points
+        # d_x, d_y, d_z of every leg in the basis above, shape (6, 3, 10).
+        rows = np.zeros((6, 3, 10))
+        for axis in range(3):
+            rows[:, axis, axis] = 1.0
+            rows[:, axis, 3 + 2 * axis] = p[:, 0]
+            rows[:, axis, 4 + 2 * axis] = p[:, 1]
+            rows[:, axis, 9] = -B[:, axis]
+        m = MOTOR_LEGS
+        motor = np.stack([_SIN_M * rows[m, 0] - _COS_M * rows[m, 1], rows[m, 2]], axis=1)
+        design._cache["ik_weights"] = np.concatenate(
+            [motor.reshape(6, 10), rows[PISTON_LEGS].reshape(9, 10)]
+        )
+    return design._cache["ik_weights"]
+
+
 def _ik_chunk(design: Design, poses: np.ndarray, out: np.ndarray) -> None:
-    # The anchors lie in the platform plane z' = 0, so only the first two columns of R
-    # are needed; legs are laid out along the first axis to vectorise over them.
-    x, y, z, roll, pitch, yaw = poses.T
-    cr, sr = np.cos(roll), np.sin(roll)
-    cp, sp = np.cos(pitch), np.sin(pitch)
-    cy, sy = np.cos(yaw), np.sin(yaw)
+    # (feature, pose) layout keeps every array operation contiguous.
+    basis = np.empty((10, poses.shape[0]))
+    basis[:3] = poses[:, :3].T
+    angles = poses[:, 3:].T
+    (cr, cp, cy), (sr, sp, sy) = np.cos(angles), np.sin(angles)
     spsr = sp * sr
-    r00, r10, r20 = cy * cp, sy * cp, -sp
-    r01, r11, r21 = cy * spsr - sy * cr, sy * spsr + cy * cr, cp * sr
-    p = design.platform_points
-    px, py = p[:, 0:1], p[:, 1:2]
-    ax = x + px * r00 + py * r01
-    ay = y + px * r10 + py * r11
-    az = z + px * r20 + py * r21
-    m, k = MOTOR_LEGS, PISTON_LEGS
-    out[:, 0:3] = np.arctan2(az[m], _SIN_M * ax[m] - _COS_M * ay[m]).T
-    B = design.base_points
-    out[:, 3:6] = np.sqrt((ax[k] - B[k, 0:1]) ** 2 + (ay[k] - B[k, 1:2]) ** 2 + az[k] ** 2).T
+    basis[3] = cy * cp
+    basis[4] = cy * spsr - sy * cr
+    basis[5] = sy * cp
+    basis[6] = sy * spsr + cy * cr
+    basis[7] = -sp
+    basis[8] = cp * sr
+    basis[9] = 1.0
+    legs = _ik_weights(design) @ basis
+    out[:, :3] = np.arctan2(legs[1:6:2], legs[0:6:2]).T
+    d = legs[6:].reshape(3, 3, -1)
+    out[:, 3:] = np.sqrt(d[:, 0] ** 2 + d[:, 1] ** 2 + d[:, 2] ** 2).T
 
 
 def leg_vectors(design: Design, poses) -> np.ndarray:

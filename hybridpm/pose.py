@@ -34,20 +34,18 @@ def rotation_matrix(poses) -> np.ndarray:
 
 
 def _rotation(roll: np.ndarray, pitch: np.ndarray, yaw: np.ndarray) -> np.ndarray:
-    cr, sr = np.cos(roll), np.sin(roll)
-    cp, sp = np.cos(pitch), np.sin(pitch)
-    cy, sy = np.cos(yaw), np.sin(yaw)
-    R = np.empty(roll.shape + (3, 3))
-    R[..., 0, 0] = cy * cp
-    R[..., 0, 1] = cy * sp * sr - sy * cr
-    R[..., 0, 2] = cy * sp * cr + sy * sr
-    R[..., 1, 0] = sy * cp
-    R[..., 1, 1] = sy * sp * sr + cy * cr
-    R[..., 1, 2] = sy * sp * cr - cy * sr
-    R[..., 2, 0] = -sp
-    R[..., 2, 1] = cp * sr
-    R[..., 2, 2] = cp * cr
-    return R
+    angles = np.stack([roll, pitch, yaw])
+    (cr, cp, cy), (sr, sp, sy) = np.cos(angles), np.sin(angles)
+    cysp, sysp = cy * sp, sy * sp
+    R = np.stack(
+        [
+            cy * cp, cysp * sr - sy * cr, cysp * cr + sy * sr,
+            sy * cp, sysp * sr + cy * cr, sysp * cr - cy * sr,
+            -sp, cp * sr, cp * cr,
+        ],
+        axis=-1,
+    )  # fmt: skip
+    return R.reshape(roll.shape + (3, 3))
 
 
 def quaternion(poses) -> np.ndarray:
@@ -93,17 +91,21 @@ def euler_rate_matrix(poses) -> np.ndarray:
     pitch = +-pi/2.
     """
     arr, single = as_batch(poses, 6)
-    pitch, yaw = arr[:, 4], arr[:, 5]
+    E = _euler_rate(arr[:, 4], arr[:, 5])
+    return E[0] if single else E
+
+
+def _euler_rate(pitch: np.ndarray, yaw: np.ndarray) -> np.ndarray:
     cp, sp = np.cos(pitch), np.sin(pitch)
     cy, sy = np.cos(yaw), np.sin(yaw)
-    E = np.zeros((arr.shape[0], 3, 3))
-    E[:, 0, 0] = cy * cp
-    E[:, 1, 0] = sy * cp
-    E[:, 2, 0] = -sp
-    E[:, 0, 1] = -sy
-    E[:, 1, 1] = cy
-    E[:, 2, 2] = 1.0
-    return E[0] if single else E
+    E = np.zeros(pitch.shape + (3, 3))
+    E[..., 0, 0] = cy * cp
+    E[..., 1, 0] = sy * cp
+    E[..., 2, 0] = -sp
+    E[..., 0, 1] = -sy
+    E[..., 1, 1] = cy
+    E[..., 2, 2] = 1.0
+    return E
 
 
 def wrap_angle(angle):
@@ -120,8 +122,9 @@ def pose_distance(a, b, length: float) -> np.ndarray:
     pb, _ = as_batch(b, 6)
     dpos = np.linalg.norm(pa[:, :3] - pb[:, :3], axis=1)
     qa, qb = quaternion(pa), quaternion(pb)
-    dot = np.abs(np.sum(qa * qb, axis=1))
-    angle = 2 * np.arccos(np.clip(dot, -1.0, 1.0))
+    # |qa - qb| = 2 sin(angle / 4) stays accurate for tiny angles, unlike arccos(qa . qb).
+    chord = np.minimum(np.linalg.norm(qa - qb, axis=1), np.linalg.norm(qa + qb, axis=1))
+    angle = 4 * np.arcsin(np.clip(chord / 2, 0.0, 1.0))
     out = dpos + length * angle
     return out[0] if single else out
 

@@ -36,7 +36,7 @@ def well_posed(design: Design, poses) -> np.ndarray:
 def reachable_poses(draw, design: Design = DEFAULT):
     """Hypothesis strategy: well-posed poses (6,) of ``design``."""
     lo, hi = pose_box(design)
-    pose = np.array([draw(st.floats(a, b)) for a, b in zip(lo, hi)])
+    pose = np.array([draw(st.floats(a, b)) for a, b in zip(lo, hi, strict=True)])
     assume(well_posed(design, pose)[0])
     return pose
 

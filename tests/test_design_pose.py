@@ -114,3 +114,12 @@ def test_euler_rate_matrix_gives_angular_velocity():
 def test_bad_pose_shape():
     with pytest.raises(ValueError, match="shape"):
         rotation_matrix([1, 2, 3])
+
+
+def test_pose_distance_resolves_tiny_rotations():
+    from hybridpm.pose import pose_distance
+
+    a = np.array([1.0, 2.0, 3.0, 0.2, -0.1, 0.3])
+    b = a + [0, 0, 0, 0, 0, 1e-10]
+    assert pose_distance(a, b, 1000.0) == pytest.approx(1e-7, rel=1e-6)
+    assert pose_distance(a, a + [3e-9, 4e-9, 0, 0, 0, 0], 1.0) == pytest.approx(5e-9, rel=1e-9)

@@ -1,0 +1,43 @@
+"""Run a batch computation over chunks on all cores.
+
+numpy releases the GIL inside its array loops, so threads over cache-sized chunks use every
+core without the copies of a process pool.  BLAS is held to one thread meanwhile: its own
+threads would otherwise spin on the cores the chunks need.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
+
+from threadpoolctl import ThreadpoolController
+
+_POOL: ThreadPoolExecutor | None = None
+_BLAS: ThreadpoolController | None = None
+
+
+def _pool() -> ThreadPoolExecutor:
+    global _POOL
+    if _POOL is None:
+        _POOL = ThreadPoolExecutor(max_workers=os.cpu_count() or 1, thread_name_prefix="hybridpm")
+    return _POOL
+
+
+def for_chunks(work: Callable[[slice], None], n: int, chunk: int) -> None:
+    """Call ``work(slice)`` for consecutive slices of ``range(n)`` of at most ``chunk`` items.
+
+    Several slices run at once on threads when there is more than one; ``work`` must
+    write only into its own slice of its outputs.
+    """
+    slices = [slice(start, min(start + chunk, n)) for start in range(0, n, chunk)]
+    if len(slices) <= 1 or (os.cpu_count() or 1) == 1:
+        for s in slices:
+            work(s)
+        return
+    global _BLAS
+    if _BLAS is None:
+        _BLAS = ThreadpoolController()
+    with _BLAS.limit(limits=1, user_api="blas"):
+        for future in [_pool().submit(work, s) for s in slices]:
+            future.result()

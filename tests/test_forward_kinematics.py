@@ -1,0 +1,95 @@
+"""Newton forward kinematics: round trips, assembly modes and failures."""
+
+import numpy as np
+import pytest
+from conftest import DEFAULT, IMIDAS, random_poses, reachable_poses
+from hypothesis import given, settings
+
+from hybridpm import Design, forward_kinematics, inverse_kinematics
+from hybridpm.pose import pose_distance
+
+APPENDIX_C = np.array(
+    [np.radians(105), np.radians(87), np.radians(112.61986495), 1.42929552, 1.0, 1.42929552]
+)
+
+
+def _relative_pose_error(design, found, true):
+    scale = np.maximum(np.linalg.norm(true[..., :3], axis=-1), design.characteristic_length)
+    return pose_distance(found, true, design.characteristic_length) / scale
+
+
+@settings(max_examples=150, deadline=None)
+@given(reachable_poses())
+def test_round_trip_from_the_home_guess(pose):
+    act = inverse_kinematics(DEFAULT, pose)
+    res = forward_kinematics(DEFAULT, act)
+    assert res.converged, res.status
+    assert _relative_pose_error(DEFAULT, res.pose, pose) <= 1e-9
+
+
+def test_batched_round_trip_started_away_from_the_answer():
+    for design in (DEFAULT, IMIDAS):
+        poses = random_poses(design, 2000, seed=7)
+        rng = np.random.default_rng(8)
+        guess = poses * (1 + rng.uniform(-0.05, 0.05, poses.shape)) + rng.uniform(-0.05, 0.05, poses.shape)
+        res = forward_kinematics(design, inverse_kinematics(design, poses), guess)
+        assert res.converged.all()
+        assert np.max(_relative_pose_error(design, res.pose, poses)) <= 1e-9
+        single = forward_kinematics(design, inverse_kinematics(design, poses[5]), guess[5])
+        np.testing.assert_allclose(single.pose, res.pose[5], atol=1e-9)
+        assert single.iterations == res.iterations[5]
+
+
+def test_appendix_c_input_is_reproduced():
+    d = Design(1.0, 1.5, 1.0)
+    res = forward_kinematics(d, APPENDIX_C)
+    assert res.converged and res.residual < 1e-9
+    back = inverse_kinematics(d, res.pose)
+    np.testing.assert_allclose(back, APPENDIX_C, atol=1e-12)
+
+
+def test_assembly_modes_are_distinct_solutions_sorted_by_distance():
+    pose = np.array([60.0, -40.0, 1900.0, 0.1, -0.08, 0.25])
+    act = inverse_kinematics(DEFAULT, pose)
+    res = forward_kinematics(DEFAULT, act, pose, all_modes=True)
+    assert res.pose.shape[0] >= 2 and res.converged.all()
+    np.testing.assert_allclose(res.pose[0], pose, atol=1e-8)
+    for p in res.pose:
+        np.testing.assert_allclose(inverse_kinematics(DEFAULT, p), act, atol=1e-8)
+    d = pose_distance(res.pose, np.broadcast_to(pose, res.pose.shape), DEFAULT.characteristic_length)
+    assert np.all(np.diff(d) >= 0)
+    assert np.min(d[1:]) > 1e-3
+
+
+def test_hopeless_inputs_report_non_convergence():
+    act = np.array(
+        [
+            [1.5, 1.5, 1.5, 10.0, 10.0, 8000.0],  # piston 3 longer than the others allow
+            [1.5, 1.5, 1.5, 100.0, 6000.0, 100.0],  # the same for piston 2
+        ]
+    )
+    res = forward_kinematics(DEFAULT, act)
+    assert not res.converged.any()
+    assert np.isnan(res.pose).all()
+    assert set(res.status) <= {"not converged", "wrong branch", "singular"}
+
+
+def test_a_singular_solution_is_not_returned_as_good():
+    # Platform flat in the base plane: the pistons are parallel (first kind) and leg 1
+    # lies on its radial axis (second kind).
+    pose = np.array([0.0, 300.0, 0.0, 0.0, 0.0, 0.0])
+    res = forward_kinematics(DEFAULT, inverse_kinematics(DEFAULT, pose), pose + [1, 1, 1, 0, 0, 0])
+    assert not res.converged and res.status in {"singular", "not converged"}
+
+
+@pytest.mark.parametrize(
+    "act, message",
+    [
+        ([1, 1, 1, 1, 1], "shape"),
+        ([np.nan, 1, 1, 1, 1, 1], "finite"),
+        ([1, 1, 1, 1, -1, 1], "positive"),
+    ],
+)
+def test_bad_actuators(act, message):
+    with pytest.raises(ValueError, match=message):
+        forward_kinematics(DEFAULT, act)
