@@ -1,0 +1,83 @@
+"""Motion of the leg bodies (cylinder and rod) from the motion of the platform anchors.
+
+A leg runs from its U-joint centre B to its platform anchor A, with length L and unit
+direction u.  The cylinder is fixed to the U-joint cross, the rod slides in it, so both turn
+with the angular velocity omega of the leg, which a U-joint confines to the plane of its two
+axes (the fixed radial axis e1 and the normal of the leg plane): omega is u x udot plus the
+spin about u that cancels its component along the in-plane direction w perpendicular to e1,
+
+    omega = (u x Adot + kappa ((u x Adot) . e1) u) / L,   kappa = c / (1 - c^2),  c = u . e1.
+
+With pz = (1 - u u^T) Adot / L (which is udot), the centres of mass move with
+v_cyl = offset_cyl pz and v_rod = Adot - offset_rod pz.  All these are linear in the anchor
+velocity Adot, which is what the functions here take; arrays carry the legs in actuator order
+on axis 1 and any number of velocity vectors on axis 2: (N, 6, K, 3).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .design import ACTUATOR_LEGS, RADIAL_AXES
+
+_E1 = RADIAL_AXES[ACTUATOR_LEGS][None, :, None, :]
+
+
+def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return np.sum(a * b, axis=-1, keepdims=True)
+
+
+class LegFrames:
+    """Directions and lengths of the six legs of a batch, from the leg vectors A - B.
+
+    Parameters
+    ----------
+    legs : array (N, 6, 3)
+        Leg vectors in actuator order (motor legs 1, 3, 5, then piston legs 2, 4, 6).
+    """
+
+    __slots__ = ("u", "length", "_c", "_kappa")
+
+    def __init__(self, legs: np.ndarray):
+        length = np.linalg.norm(legs, axis=-1)[:, :, None, None]
+        self.u = legs[:, :, None, :] / length
+        self.length = length
+        self._c = _dot(self.u, _E1)
+        self._kappa = self._c / (1 - self._c**2)
+
+    def rates(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(pz, omega) for anchor velocities z (N, 6, K, 3): udot and the leg angular velocity."""
+        u, length = self.u, self.length
+        pz = (z - u * _dot(u, z)) / length
+        y = np.cross(u, z)
+        omega = (y + self._kappa * _dot(y, _E1) * u) / length
+        return pz, omega
+
+    def rate_derivatives(self, x: np.ndarray, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Derivatives of :meth:`rates` (z held fixed) when the anchors move by x (N, 6, K, 3)."""
+        u, length, c = self.u, self.length, self._c
+        pz, omega = self.rates(z)
+        px, _ = self.rates(x)  # px = du for the anchor displacement x
+        dlen = _dot(u, x) / length  # dL / L
+        dpz = -dlen * pz - (px * _dot(u, z) + u * _dot(px, z)) / length
+        y = np.cross(u, z)
+        dy = np.cross(px, z)
+        big_x = _dot(y, _E1)
+        dkappa = (1 + c**2) / (1 - c**2) ** 2 * _dot(px, _E1)
+        domega_l = (
+            dy + (dkappa * big_x + self._kappa * _dot(dy, _E1)) * u + self._kappa * big_x * px
+        )
+        domega = domega_l / length - dlen * omega
+        return dpz, domega
+
+    def anchor_forces(self, cyl_force, rod_force, moment, cyl_offset: float, rod_offset: float):
+        """Forces at the anchors with the power of body wrenches: the transpose of :meth:`rates`.
+
+        ``cyl_force``, ``rod_force`` (forces at the centres of mass) and ``moment`` (on the
+        leg, both bodies together), arrays (N, 6, K, 3); returns f (N, 6, K, 3) with
+        f . z = F_cyl . v_cyl + F_rod . v_rod + moment . omega for every anchor velocity z.
+        """
+        u, length = self.u, self.length
+        radial = cyl_offset * cyl_force - rod_offset * rod_force
+        spin = moment + self._kappa * _dot(u, moment) * _E1
+        return rod_force + (radial - u * _dot(u, radial) + np.cross(spin, u)) / length
