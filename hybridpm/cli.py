@@ -12,6 +12,7 @@ import sys
 
 import numpy as np
 
+from .cli_dynamics import register as register_dynamics
 from .cli_synthesis import register as register_synthesis
 from .design import Design
 
@@ -148,7 +149,7 @@ def _run_serve(args) -> int:
     return serve(host=args.host, port=args.port)
 
 
-_REGISTRARS = [_register_kinematics, _register_serve, register_synthesis]
+_REGISTRARS = [_register_kinematics, _register_serve, register_synthesis, register_dynamics]
 
 
 def build_parser() -> argparse.ArgumentParser:

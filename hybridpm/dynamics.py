@@ -531,10 +531,13 @@ def inverse_dynamics(
     motion = _Motion(
         design, trajectory.poses, trajectory.twists, trajectory.twist_rates, length_unit
     )
-    if method == "lagrange":
-        tau, rates, accels = _Lagrangian(motion, massprops).efforts()
-    else:
-        tau, rates, accels = _newton_euler(motion, massprops)
+    try:
+        if method == "lagrange":
+            tau, rates, accels = _Lagrangian(motion, massprops).efforts()
+        else:
+            tau, rates, accels = _newton_euler(motion, massprops)
+    except np.linalg.LinAlgError:
+        raise ValueError("the trajectory passes a singular pose: J_x is not invertible") from None
     return DynamicsResult(trajectory.times, tau, motion.q, rates, accels)
 
 
