@@ -9,11 +9,12 @@ cannot tell a leg from its mirror image through the radial axis).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from .design import Design
+from .design import ACTUATOR_LEGS, BRANCH_ANGLES, MOTOR_LEGS, Design
 from .jacobian import (
     SINGULARITY_TOL,
     LegState,
@@ -24,6 +25,7 @@ from .jacobian import (
     motor_inplane,
     motor_normals,
     singularity_codes,
+    surely_regular,
 )
 from .pose import _euler_rate, as_batch, pose_distance, wrap_angle
 
@@ -113,11 +115,9 @@ def forward_kinematics(
         if act.shape[0] != 1:
             raise ValueError("all_modes takes one actuator vector")
         return assembly_modes(design, act[0], start[0])
-    result = _newton(design, act, start, max_iterations)
     if single:
-        pose, conv, its, res, status = (np.asarray(f)[0] for f in _fields(result))
-        return FKResult(pose, bool(conv), int(its), float(res), str(status))
-    return result
+        return _newton_one(design, act[0], start[0], max_iterations)
+    return _newton(design, act, start, max_iterations)
 
 
 def _fields(r: FKResult):
@@ -169,6 +169,97 @@ def _newton(design: Design, act: np.ndarray, start: np.ndarray, max_iterations: 
     return _classify(design, act, pose, iterations, residual, tol, jx_final, jq_final)
 
 
+def _newton_one(
+    design: Design, act: np.ndarray, start: np.ndarray, max_iterations: int
+) -> FKResult:
+    """:func:`_newton` for one actuator vector, in plain Python floats.
+
+    The same iteration as the batched solver, written for the latency of the live app:
+    on batch-of-one arrays numpy's per-call overhead would cost several times more.
+    """
+    length = design.characteristic_length
+    tol = RESIDUAL_TOL * length
+    motors, pistons = act[:3].tolist(), act[3:].tolist()
+    branch = BRANCH_ANGLES[MOTOR_LEGS].tolist()
+    # Plane normals n and in-plane directions w of the motor legs (see motor_normals).
+    normals, inplane = [], []
+    for theta, beta in zip(motors, branch, strict=True):
+        st, ct, sb, cb = math.sin(theta), math.cos(theta), math.sin(beta), math.cos(beta)
+        normals.append((-sb * st, cb * st, ct))
+        inplane.append((sb * ct, -cb * ct, st))
+    points = design.platform_points[ACTUATOR_LEGS].tolist()
+    base = design.base_points[ACTUATOR_LEGS].tolist()
+    pose = start.tolist()
+    iterations, residual = 0, math.inf
+    for it in range(max_iterations + 1):
+        x, y, z, roll, pitch, yaw = pose
+        cr, sr, cp, sp = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch)
+        cy, sy = math.cos(yaw), math.sin(yaw)
+        r00, r01, r10, r11, r20, r21 = (
+            cy * cp,
+            cy * sp * sr - sy * cr,
+            sy * cp,
+            sy * sp * sr + cy * cr,
+            -sp,
+            cp * sr,
+        )
+        rows, f, motor_anchor = [], [], []
+        for k in range(6):
+            px, py = points[k][0], points[k][1]  # platform anchors have z' = 0
+            ax, ay, az = r00 * px + r01 * py, r10 * px + r11 * py, r20 * px + r21 * py
+            if k < 3:
+                d = normals[k]
+                motor_anchor.append((ax + x, ay + y, az + z))
+                f.append((ax + x) * d[0] + (ay + y) * d[1] + (az + z) * d[2])
+            else:
+                lx, ly, lz = ax + x - base[k][0], ay + y - base[k][1], az + z - base[k][2]
+                dist = math.sqrt(lx * lx + ly * ly + lz * lz)
+                d = (lx / dist, ly / dist, lz / dist)
+                f.append(dist - pistons[k - 3])
+            rows.append(
+                [
+                    d[0],
+                    d[1],
+                    d[2],
+                    ay * d[2] - az * d[1],
+                    az * d[0] - ax * d[2],
+                    ax * d[1] - ay * d[0],
+                ]
+            )
+        residual = max(map(abs, f))
+        if not residual > tol or it == max_iterations:
+            break
+        # Columns of the Euler angles: omega = E rates with E = [Rz Ry x, Rz y, z].
+        e0, e1 = (cy * cp, sy * cp, -sp), (-sy, cy, 0.0)
+        jac = [
+            r[:3] + [r[3] * e0[0] + r[4] * e0[1] + r[5] * e0[2], r[3] * e1[0] + r[4] * e1[1], r[5]]
+            for r in rows
+        ]
+        step = _newton_step(np.array(jac)[None], np.array(f)[None])[0].tolist()
+        size = max(max(map(abs, step[:3])) / length, max(map(abs, step[3:])))
+        scale = min(1.0, _MAX_STEP / size) if size > 0 else 1.0
+        pose = [p + scale * s for p, s in zip(pose, step, strict=True)]
+        iterations += 1
+    status = "not converged"
+    if residual <= tol and all(math.isfinite(v) for v in pose):
+        jq = [
+            sum(a * w for a, w in zip(motor_anchor[k], inplane[k], strict=True)) for k in range(3)
+        ]
+        jx = np.array(rows)
+        jx_h = jx.copy()
+        jx_h[:, 3:] /= length
+        # The common case decided without the batch machinery; the rest as in the batch.
+        regular = min(jq) >= SINGULARITY_TOL * length and surely_regular(
+            np.linalg.det(jx_h), float(np.sum(jx_h * jx_h)), SINGULARITY_TOL
+        )
+        status = "converged" if regular else str(_outcomes(jx[None], np.array(jq)[None], length)[0])
+    if status != "converged":
+        return FKResult(np.full(6, np.nan), False, iterations, residual, status)
+    out = np.array(pose)
+    out[3:] = wrap_angle(out[3:])
+    return FKResult(out, True, iterations, residual, status)
+
+
 def _newton_step(jac: np.ndarray, f: np.ndarray) -> np.ndarray:
     """Newton steps -J^-1 f; pseudo-inverse steps where some J are singular or not finite."""
     try:
@@ -186,6 +277,18 @@ def _take(state: LegState, mask: np.ndarray) -> LegState:
     return out
 
 
+def _outcomes(jx: np.ndarray, jq: np.ndarray, length: float) -> np.ndarray:
+    """Status of solved iterates from J_x (N, 6, 6) and the motor entries of J_q (N, 3).
+
+    A motor anchor that satisfies A . n(theta) = 0 is A = (A . e2) e2 + (A . w) w; the
+    closed-form IK reads theta back only when A . w > 0 (else theta + pi): a clearly
+    negative J_q entry is the wrong branch, a vanishing one a singularity.
+    """
+    wrong = np.any(jq < -SINGULARITY_TOL * length, axis=1)
+    singular = singularity_codes(jx, jq, length, SINGULARITY_TOL) > 0
+    return np.where(wrong, "wrong branch", np.where(singular, "singular", "converged"))
+
+
 def _classify(design, act, pose, iterations, residual, tol, jx, jq) -> FKResult:
     n = act.shape[0]
     status = np.full(n, "not converged", dtype="<U13")
@@ -193,13 +296,7 @@ def _classify(design, act, pose, iterations, residual, tol, jx, jq) -> FKResult:
     if solved.any():
         idx = np.flatnonzero(solved)
         pose[idx, 3:] = wrap_angle(pose[idx, 3:])
-        # A motor anchor satisfying A . n(theta) = 0 lies at (A . w) w + (radial part):
-        # the closed-form IK reads theta back only when A . w > 0, else theta + pi.
-        branch_ok = np.all(jq[idx] > 0, axis=1)
-        codes = singularity_codes(jx[idx], jq[idx], design.characteristic_length, SINGULARITY_TOL)
-        status[idx] = np.where(
-            ~branch_ok, "wrong branch", np.where(codes > 0, "singular", "converged")
-        )
+        status[idx] = _outcomes(jx[idx], jq[idx], design.characteristic_length)
     converged = status == "converged"
     out_pose = np.where(converged[:, None], pose, np.nan)
     return FKResult(out_pose, converged, iterations, residual, status)

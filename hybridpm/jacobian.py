@@ -195,17 +195,26 @@ def conditioning(design: Design, poses) -> tuple[np.ndarray, np.ndarray]:
     return inv_cond, sv[..., -1]
 
 
-def singularity_codes(jx: np.ndarray, motor_jq: np.ndarray, length: float, tol: float) -> np.ndarray:
+def surely_regular(det, frobenius_sq, tol: float):
+    """True where a 6x6 matrix with this determinant and squared Frobenius norm has
+    sigma_min >= tol sigma_max for sure (False means: look closer, e.g. with an SVD).
+
+    sigma_min >= |det| / sigma_max^5 and sigma_max <= |J|_F, so |det| >= tol |J|_F^6
+    is enough.
+    """
+    with np.errstate(invalid="ignore", over="ignore"):
+        return np.abs(det) >= tol * np.asarray(frobenius_sq) ** 3
+
+
+def singularity_codes(
+    jx: np.ndarray, motor_jq: np.ndarray, length: float, tol: float
+) -> np.ndarray:
     """Singularity class indices into ``SINGULARITY_CLASSES`` for J_x (N, 6, 6) and the
     motor entries of J_q (N, 3), with rotations weighted by ``length``.
     """
     jx_h = jx.copy()
     jx_h[:, :, 3:] /= length
-    # sigma_min >= |det| / sigma_max^5 and sigma_max <= |J|_F, so a matrix with
-    # |det| >= tol |J|_F^6 is surely regular; only the others need the SVD.
-    fro2 = np.einsum("nij,nij->n", jx_h, jx_h)
-    with np.errstate(invalid="ignore", over="ignore"):
-        unsure = ~(np.abs(np.linalg.det(jx_h)) >= tol * fro2**3)
+    unsure = ~surely_regular(np.linalg.det(jx_h), np.einsum("nij,nij->n", jx_h, jx_h), tol)
     first = np.zeros(jx.shape[0], dtype=bool)
     if unsure.any():
         sub = jx_h[unsure]

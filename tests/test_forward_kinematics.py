@@ -31,7 +31,9 @@ def test_batched_round_trip_started_away_from_the_answer():
     for design in (DEFAULT, IMIDAS):
         poses = random_poses(design, 2000, seed=7)
         rng = np.random.default_rng(8)
-        guess = poses * (1 + rng.uniform(-0.05, 0.05, poses.shape)) + rng.uniform(-0.05, 0.05, poses.shape)
+        guess = poses * (1 + rng.uniform(-0.05, 0.05, poses.shape)) + rng.uniform(
+            -0.05, 0.05, poses.shape
+        )
         res = forward_kinematics(design, inverse_kinematics(design, poses), guess)
         assert res.converged.all()
         assert np.max(_relative_pose_error(design, res.pose, poses)) <= 1e-9
@@ -56,7 +58,9 @@ def test_assembly_modes_are_distinct_solutions_sorted_by_distance():
     np.testing.assert_allclose(res.pose[0], pose, atol=1e-8)
     for p in res.pose:
         np.testing.assert_allclose(inverse_kinematics(DEFAULT, p), act, atol=1e-8)
-    d = pose_distance(res.pose, np.broadcast_to(pose, res.pose.shape), DEFAULT.characteristic_length)
+    d = pose_distance(
+        res.pose, np.broadcast_to(pose, res.pose.shape), DEFAULT.characteristic_length
+    )
     assert np.all(np.diff(d) >= 0)
     assert np.min(d[1:]) > 1e-3
 
@@ -79,7 +83,8 @@ def test_a_singular_solution_is_not_returned_as_good():
     # lies on its radial axis (second kind).
     pose = np.array([0.0, 300.0, 0.0, 0.0, 0.0, 0.0])
     res = forward_kinematics(DEFAULT, inverse_kinematics(DEFAULT, pose), pose + [1, 1, 1, 0, 0, 0])
-    assert not res.converged and res.status in {"singular", "not converged"}
+    assert not res.converged and res.status in {"singular", "not converged", "wrong branch"}
+    assert np.isnan(res.pose).all()
 
 
 @pytest.mark.parametrize(
@@ -93,3 +98,21 @@ def test_a_singular_solution_is_not_returned_as_good():
 def test_bad_actuators(act, message):
     with pytest.raises(ValueError, match=message):
         forward_kinematics(DEFAULT, act)
+
+
+def test_single_and_batched_solvers_agree_on_every_outcome():
+    # The one-pose path is a separate implementation for latency: same iterations, same
+    # answers (near singular poses the iterates are chaotic, so those are left out).
+    poses = random_poses(DEFAULT, 40, seed=31)
+    rng = np.random.default_rng(32)
+    act = inverse_kinematics(DEFAULT, poses)
+    act = np.concatenate([act, [[1.5, 1.5, 1.5, 10.0, 10.0, 8000.0]]])
+    guess = np.concatenate(
+        [poses * (1 + rng.uniform(-0.1, 0.1, poses.shape)), [DEFAULT.reset_pose]]
+    )
+    batch = forward_kinematics(DEFAULT, act, guess)
+    for i in range(len(act)):
+        one = forward_kinematics(DEFAULT, act[i], guess[i])
+        assert one.status == batch.status[i] and one.iterations == batch.iterations[i]
+        np.testing.assert_allclose(one.pose, batch.pose[i], rtol=0, atol=1e-9)
+    assert {"converged", "not converged"} <= set(batch.status)
