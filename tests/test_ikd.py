@@ -1,0 +1,99 @@
+"""The .ikd format and the recording: exact round trips and clear rejections."""
+
+import io
+
+import numpy as np
+import pytest
+from conftest import DEFAULT, random_poses
+from hypothesis import given
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+
+from hybridpm import Design, inverse_kinematics
+from hybridpm.ikd import IKDError, format_ikd, parse_ikd, read_ikd, sample_rows, write_ikd
+from hybridpm.recording import Recording
+
+finite = st.floats(-1e6, 1e6, allow_nan=False, allow_infinity=False)
+
+
+@given(arrays(float, st.tuples(st.integers(0, 20), st.just(13)), elements=finite))
+def test_round_trip_is_exact(rows):
+    rows[:, 0] = np.sort(rows[:, 0])
+    back = parse_ikd(format_ikd(DEFAULT, rows))
+    assert np.array_equal(back.samples, rows)
+    assert (back.inner_radius, back.outer_radius, back.stroke) == (1000.0, 1500.0, 2000.0)
+
+
+def test_file_is_readable_by_numpy_and_people(tmp_path):
+    poses = random_poses(DEFAULT, 5)
+    rows = sample_rows(np.arange(5) * 0.1, poses, inverse_kinematics(DEFAULT, poses))
+    path = tmp_path / "run.ikd"
+    write_ikd(path, DEFAULT, rows)
+    text = path.read_text()
+    assert text.splitlines()[0] == "# hybridpm ikd 1"
+    assert "# inner_radius: 1000.0 mm" in text and "# max_stroke: 2000.0 mm" in text
+    assert np.array_equal(np.loadtxt(path), rows)
+    data = read_ikd(path)
+    np.testing.assert_allclose(data.poses, poses, rtol=1e-15)
+    np.testing.assert_allclose(data.actuators, inverse_kinematics(DEFAULT, poses), rtol=1e-15)
+    assert data.design() == DEFAULT
+    assert read_ikd(path.read_bytes()).samples.shape == (5, 13)
+    assert read_ikd(io.StringIO(text)).samples.shape == (5, 13)
+
+
+def _valid_text():
+    return format_ikd(
+        DEFAULT, sample_rows([0.0, 1.0], [DEFAULT.reset_pose] * 2, [[1.5] * 3 + [2000.0] * 3] * 2)
+    )
+
+
+@pytest.mark.parametrize(
+    "mutate, line, reason",
+    [
+        (lambda t: "", 1, "empty"),
+        (lambda t: t.replace("# hybridpm ikd 1", "hello"), 1, "header"),
+        (lambda t: t.replace("# hybridpm ikd 1", "# hybridpm ikd 7"), 1, "version"),
+        (
+            lambda t: t.replace("# inner_radius: 1000.0 mm", "# inner_radius: abc mm"),
+            2,
+            "not a number",
+        ),
+        (
+            lambda t: t.replace("# outer_radius: 1500.0 mm", "# outer_radius: 900.0 mm"),
+            2,
+            "outer_radius",
+        ),
+        (lambda t: t.replace("# max_stroke: 2000.0 mm\n", ""), 5, "max_stroke"),
+        (lambda t: t.replace("# time x y z", "# t x y z"), 6, "column names must be"),
+        (lambda t: t.replace("# time x y z", "# a note: x y z"), 7, "missing the column-name line"),
+        (lambda t: t + "1.0 2.0\n", 9, "expected 13 numbers, found 2"),
+        (lambda t: t + "2.0" + " nan" * 12 + "\n", 9, "not finite"),
+        (lambda t: t + "2.0" + " x" * 12 + "\n", 9, "x is not a number"),
+        (lambda t: t + "0.5" + " 1" * 12 + "\n", 9, "before the previous"),
+        (lambda t: t + "# late comment\n", 9, "header line after the samples"),
+    ],
+)
+def test_malformed_files_name_the_line_and_the_reason(mutate, line, reason):
+    with pytest.raises(IKDError) as info:
+        parse_ikd(mutate(_valid_text()))
+    assert info.value.line == line and reason in info.value.reason
+    assert str(info.value).startswith(f"line {line}:")
+
+
+def test_binary_garbage_is_rejected():
+    with pytest.raises(IKDError, match="line 2: not UTF-8"):
+        read_ikd(b"# hybridpm ikd 1\n\xff\xfe")
+
+
+def test_recording_grows_keeps_order_and_stops_at_its_capacity():
+    rec = Recording(capacity=3000)
+    poses = random_poses(DEFAULT, 3000, seed=2)
+    act = inverse_kinematics(DEFAULT, poses)
+    for i in range(3000):
+        assert rec.add(i * 0.01, poses[i], act[i])
+    assert rec.full and not rec.add(99.0, poses[0], act[0]) and len(rec) == 3000
+    rows = rec.rows()
+    assert np.array_equal(rows, sample_rows(np.arange(3000) * 0.01, poses, act))
+    assert np.array_equal(parse_ikd(format_ikd(Design(1000, 1500, 2000), rows)).samples, rows)
+    rec.clear()
+    assert len(rec) == 0 and rec.rows().shape == (0, 13)
