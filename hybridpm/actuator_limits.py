@@ -16,7 +16,10 @@ from .dynamics import DynamicsResult
 
 
 def _limit(name: str, value) -> np.ndarray:
-    arr = np.broadcast_to(np.asarray(value, dtype=float), (3,)).copy()
+    arr = np.asarray(value, dtype=float)
+    if arr.shape not in ((), (3,)):
+        raise ValueError(f"{name} must be one number or three, got {value!r}")
+    arr = np.broadcast_to(arr, (3,)).copy()
     if np.any(np.isnan(arr)) or np.any(arr <= 0):
         raise ValueError(f"{name} must be positive (inf for none), got {value!r}")
     return arr
