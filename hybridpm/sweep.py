@@ -15,8 +15,7 @@ import numpy as np
 from .design import ACTUATOR_NAMES, Design
 from .forward import forward_kinematics
 from .kinematics import inverse_kinematics
-from .pose import as_batch
-from .tracking import SINGULARITY_MARGIN, rotation_angle, track_forward_kinematics
+from .tracking import SINGULARITY_MARGIN, _single, rotation_angle, track_forward_kinematics
 
 #: The actuator sets of the thesis's sweeps, sections 4.2.1 to 4.2.5.
 THESIS_SWEEPS = {
@@ -120,12 +119,9 @@ def sweep(
     bounds = _ranges(ranges, len(chosen))
     if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 2:
         raise ValueError(f"steps must be an integer of at least 2, got {steps!r}")
-    start, single = as_batch(start_pose, 6, "start_pose")
-    if not single:
-        raise ValueError(f"start_pose must have shape (6,), got {np.shape(start_pose)}")
+    start = _single(start_pose, "start_pose")
     if not np.all(np.isfinite(start)):
         raise ValueError("start_pose must be finite")
-    start = start[0]
     home = inverse_kinematics(design, start)
     inputs = np.linspace(bounds[:, 0], bounds[:, 1], int(steps))
     path = np.tile(home, (int(steps), 1))

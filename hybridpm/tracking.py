@@ -3,8 +3,8 @@
 An actuator path is followed from a known pose in small steps, so that the platform stays
 on the assembly mode it started in: each step predicts the pose from the forward Jacobian
 (twist = J qdot) and corrects it with the batched Newton solver of :mod:`hybridpm.forward`.
-A step is halved when the corrector needs many iterations, fails, or lands farther from
-the prediction than the prediction moved.  Along the way the tracker watches
+A step is at most :data:`MAX_MOTION` long, and is halved when the corrector needs many
+iterations, fails, or corrects the prediction by more than a fraction of its motion.  Along the way the tracker watches
 
 - the sign of det J_x and of the motor entries of J_q, which change when the path crosses
   a singularity of the first or second kind (thesis naming, see :mod:`hybridpm.jacobian`),
@@ -42,6 +42,11 @@ EVENTS = ("none", "first kind", "second kind", "combined", "limits", "no converg
 SINGULARITY_MARGIN = 1e-3
 #: Default precision of an event's location, as a fraction of one path segment.
 LOCATE_TOL = 1e-4
+#: Default precision of an event's location in :func:`live_step`.
+LIVE_LOCATE_TOL = 1e-2
+#: Largest predicted platform motion in one step, in characteristic lengths (rotations
+#: weighted by the characteristic length).
+MAX_MOTION = 0.05
 #: Corrector iterations allowed before a step is halved.
 CORRECTOR_ITERATIONS = 5
 #: Largest correction, relative to the predicted motion, before a step is halved.
@@ -239,6 +244,7 @@ def live_step(
     actuators=None,
     margin: float = SINGULARITY_MARGIN,
     limits: bool = True,
+    locate_tol: float = LIVE_LOCATE_TOL,
 ) -> LiveStep:
     """Move the actuators from the current pose to ``target``, as a slider does.
 
@@ -251,19 +257,25 @@ def live_step(
         The new actuator values (motors in radians, pistons in length).
     actuators : array (6,), optional
         The current actuator values; by default the inverse kinematics of ``pose``.
-    margin, limits
-        As in :func:`track_forward_kinematics`.
+    margin, limits, locate_tol
+        As in :func:`track_forward_kinematics`; an event is located only roughly by
+        default, since the platform stays at the start pose anyway.
 
     Returns
     -------
     LiveStep
     """
-    pose = as_batch(pose, 6, "pose")[0][0]
+    pose = _single(pose, "pose")
     current = inverse_kinematics(design, pose) if actuators is None else actuators
-    current = as_batch(current, 6, "actuators")[0][0]
-    target = as_batch(target, 6, "target")[0][0]
+    current = _single(current, "actuators")
+    target = _single(target, "target")
     res = track_forward_kinematics(
-        design, np.stack([current, target]), pose, margin=margin, limits=limits
+        design,
+        np.stack([current, target]),
+        pose,
+        margin=margin,
+        limits=limits,
+        locate_tol=locate_tol,
     )
     ok = res.reached
     shown = 1 if ok else 0
@@ -303,17 +315,20 @@ class _Tracker:
             delta[:3] = wrap_angle(delta[:3])
             f = 0.0  # fraction of segment i done
             bad = None  # fraction of the nearest rejected point, and why
+            rate = None
             while f < 1.0:
-                target = min(f + h, 1.0)
+                if rate is None:
+                    rate, reach = self._rate(state, delta)
+                target = min(f + h, f + reach, 1.0)
                 confirm = bad is not None and bad[0] - f <= self.tol
                 if confirm:
                     target = bad[0]
                 elif bad is not None:
                     target = min(target, 0.5 * (f + bad[0]))
                 q = path[i + 1] if target == 1.0 else path[i] + target * delta
-                new, failure = self._trial(state, q, (target - f) * delta)
+                new, failure = self._trial(state, q, state.pose + (target - f) * rate)
                 if new is not None:
-                    state, steps = new, steps + 1
+                    state, steps, rate = new, steps + 1, None
                     h = min(2.0 * (target - f), 1.0)
                     f = target
                     if confirm:
@@ -331,13 +346,19 @@ class _Tracker:
             poses[i + 1] = state.pose
         return self._result(poses, None, np.nan, state, None, steps)
 
-    def _trial(self, state: _State, q: np.ndarray, dq: np.ndarray):
-        """Predict and correct the pose for actuators ``q``; (new state, None) or (None, why)."""
-        try:
-            twist = forward_velocity(self.design, state.pose, dq)
-            predicted = state.pose + pose_rate_from_twist(state.pose, twist)
-        except np.linalg.LinAlgError:
-            return None, _stuck("the forward Jacobian is singular")
+    def _rate(self, state: _State, delta: np.ndarray) -> tuple[np.ndarray, float]:
+        """Pose rate per unit fraction of a segment changing the actuators by ``delta``,
+        and the fraction that moves the platform by :data:`MAX_MOTION`.
+
+        J_x is regular here: every accepted state passed the singularity margin.
+        """
+        twist = forward_velocity(self.design, state.pose, delta)
+        speed = np.linalg.norm(twist[:3]) + self.length * np.linalg.norm(twist[3:])
+        reach = MAX_MOTION * self.length / speed if speed > 0 else np.inf
+        return pose_rate_from_twist(state.pose, twist), reach
+
+    def _trial(self, state: _State, q: np.ndarray, predicted: np.ndarray):
+        """Correct the predicted pose for actuators ``q``: (new state, None) or (None, why)."""
         res = _newton(self.design, q[None], predicted[None], CORRECTOR_ITERATIONS)
         status = str(res.status[0])
         if status == "wrong branch":
@@ -345,6 +366,9 @@ class _Tracker:
             # entry of J_q changed sign, most likely the one that was smallest.
             name = ACTUATOR_NAMES[int(np.argmin(state.motor_jq))]
             return None, _crossed("second kind", f"the leg of {name} passes its radial axis")
+        if status == "singular":
+            # Newton does not return a singular solution; the prediction is close to it.
+            return None, _met(self._nearest_class(predicted), "the corrector lands on it")
         if status != "converged":
             return None, _stuck(f"the corrector ends {status}")
         pose = res.pose[0]
@@ -365,10 +389,7 @@ class _Tracker:
             return None, _crossed("second kind", f"the leg of {names} passes its radial axis")
         cls = singularity(self.design, pose, self.margin)
         if cls != "none":
-            text = f"meets a singularity of the {cls}"
-            if cls == "combined":
-                text = "meets a combined singularity (first and second kind)"
-            return None, _Failure(cls, text, f"closer than the margin {self.margin:g}", True)
+            return None, _met(cls, f"closer than the margin {self.margin:g}")
         if self.limits:
             reach = reachability(self.design, pose)
             if not reach.ok[0]:
@@ -376,11 +397,23 @@ class _Tracker:
                 return None, _Failure("limits", "leaves the limits", reasons, True)
         return _State(pose, q, det_sign, jq[:3]), None
 
+    def _nearest_class(self, pose: np.ndarray) -> str:
+        """Class of the singularity nearest to a pose: the first shown as the tolerance grows."""
+        for tol in np.logspace(np.log10(self.margin), 0.0, 13):
+            cls = singularity(self.design, pose, tol)
+            if cls != "none":
+                break
+        return cls
+
     def _result(self, poses, index, position, state, failure, steps) -> TrackResult:
         ok = np.zeros(poses.shape[0], dtype=bool)
         reached = poses.shape[0] if index is None else index
         ok[:reached] = True
         reason = "" if failure is None else f"{failure.text}: {failure.detail}"
+        if failure is not None and failure.event == "no convergence":
+            # Near a fold of the first kind Newton fails before the margin is met.
+            inv_cond = float(conditioning(self.design, state.pose)[0])
+            reason += f" (inverse condition number {inv_cond:.2g} at the last good pose)"
         cond = np.full(poses.shape[0], np.nan)
         if reached:
             cond[:reached] = conditioning(self.design, poses[:reached])[0]
@@ -409,6 +442,13 @@ def _crossed(kind: str, detail: str) -> _Failure:
     return _Failure(kind, f"crosses a singularity of the {kind}", detail, True)
 
 
+def _met(kind: str, detail: str) -> _Failure:
+    text = f"meets a singularity of the {kind}"
+    if kind == "combined":
+        text = "meets a combined singularity (first and second kind)"
+    return _Failure(kind, text, detail, True)
+
+
 def _stuck(detail: str) -> _Failure:
     return _Failure("no convergence", "cannot be followed", detail, False)
 
@@ -424,12 +464,9 @@ def _validate_path(design: Design, actuator_path) -> np.ndarray:
 
 
 def _validate_start(design: Design, first: np.ndarray, start_pose) -> np.ndarray:
-    start, single = as_batch(start_pose, 6, "start_pose")
-    if not single:
-        raise ValueError(f"start_pose must have shape (6,), got {np.shape(start_pose)}")
+    start = _single(start_pose, "start_pose")
     if not np.all(np.isfinite(start)):
         raise ValueError("start_pose must be finite")
-    start = start[0]
     back = inverse_kinematics(design, start)
     motor = np.abs(wrap_angle(back[:3] - first[:3]))
     piston = np.abs(back[3:] - first[3:]) / design.characteristic_length
@@ -447,6 +484,13 @@ def _validate_start(design: Design, first: np.ndarray, start_pose) -> np.ndarray
     return res.pose[0] if res.converged[0] else start
 
 
+def _single(values, name: str) -> np.ndarray:
+    arr, single = as_batch(values, 6, name)
+    if not single:
+        raise ValueError(f"{name} must have shape (6,), got {np.shape(values)}")
+    return arr[0]
+
+
 def _check_tolerance(
     name: str,
     value: float,
@@ -456,8 +500,11 @@ def _check_tolerance(
     lower_open: bool = False,
     upper_open: bool = False,
 ) -> None:
-    ok = np.isfinite(value) and (value > low if lower_open else value >= low)
-    ok = ok and (value < high if upper_open else value <= high)
-    if not ok:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a number, got {value!r}") from None
+    ok = np.isfinite(v) and (v > low if lower_open else v >= low)
+    if not (ok and (v < high if upper_open else v <= high)):
         lo, hi = "(" if lower_open else "[", ")" if upper_open else "]"
         raise ValueError(f"{name} must lie in {lo}{low:g}, {high:g}{hi}, got {value!r}")
