@@ -24,6 +24,7 @@ import numpy as np
 
 from .design import ACTUATOR_NAMES, MOTOR_LEGS, PISTON_LEGS, RADIAL_AXES, TANGENT_AXES, Design
 from .kinematics import reachability
+from .parallel import for_chunks
 from .pose import as_batch, rotation_matrix
 
 #: The 15 unordered pairs (i, j), i < j, of 0-based leg indices.
@@ -76,20 +77,26 @@ def _gap2(b, c, f, a, e, inv_a, inv_e, rr):
     s = b * f
     s -= c * e
     s /= den
-    np.clip(s, 0.0, 1.0, out=s)
+    _unit_clip(s)
     t = b * s
     t += f
     t *= inv_e
-    np.clip(t, 0.0, 1.0, out=t)
+    _unit_clip(t)
     s = b * t
     s -= c
     s *= inv_a
-    np.clip(s, 0.0, 1.0, out=s)
+    _unit_clip(s)
     gap = a * s * s
     gap += e * t * t
     gap += 2.0 * (s * c - t * f - s * t * b)
     gap += rr
     return gap
+
+
+def _unit_clip(x: np.ndarray) -> None:
+    # In place; cheaper than np.clip on the small arrays of boundary searches.
+    np.maximum(x, 0.0, out=x)
+    np.minimum(x, 1.0, out=x)
 
 
 def segment_distance(p0, p1, q0, q1) -> np.ndarray:
@@ -295,14 +302,19 @@ def _lean(design: Design, radius: float, rotations, t: np.ndarray) -> np.ndarray
     """
     lim = _Bounds(design, radius)
     ok = np.empty(t.shape[0], dtype=bool)
-    for start in range(0, t.shape[0], _CHUNK):
-        sl = slice(start, start + _CHUNK)
-        ok[sl] = _joints_chunk(design, lim, rotations(sl), t[sl])
+
+    def joints(rows: slice) -> None:
+        ok[rows] = _joints_chunk(design, lim, rotations(rows), t[rows])
+
+    for_chunks(joints, t.shape[0], _CHUNK)
     if lim.contact2 > 0.0:
         idx = np.flatnonzero(ok)
-        for start in range(0, idx.size, _CHUNK):
-            sel = idx[start : start + _CHUNK]
+
+        def clear(rows: slice) -> None:
+            sel = idx[rows]
             ok[sel] = _clear_chunk(design, lim, rotations(sel), t[sel])
+
+        for_chunks(clear, idx.size, _CHUNK)
     return ok
 
 

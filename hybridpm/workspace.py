@@ -28,7 +28,6 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from .design import MOTOR_LEGS, PISTON_LEGS, Design
 from .jacobian import conditioning, forward_jacobian
@@ -114,8 +113,9 @@ class PositionWorkspace:
         Refined volume (length^3) and its error estimate.
     bounds : array (3, 2)
         [[xmin, xmax], [ymin, ymax], [zmin, zmax]] of the reachable set (NaN if empty).
-    surface : array (K, 3)
-        Refined boundary points: the ends of the inside intervals of every z grid line.
+    lower, upper : arrays (K, 3)
+        Refined boundary points: the lower and upper ends of the inside intervals of every
+        z grid line, each within h_z 2**-(BISECTION_STEPS + 1) of the boundary.
     box : array (3, 2)
         The search box (:func:`search_box`).
     """
@@ -126,8 +126,14 @@ class PositionWorkspace:
     volume: float
     volume_error: float
     bounds: np.ndarray
-    surface: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
     box: np.ndarray
+
+    @property
+    def surface(self) -> np.ndarray:
+        """All refined boundary points (``lower`` then ``upper``), shape (K, 3)."""
+        return np.concatenate([self.lower, self.upper])
 
     @property
     def cell(self) -> np.ndarray:
@@ -192,19 +198,13 @@ def constant_orientation_workspace(
         return reachable_positions(design, rpy, points, leg_radius, stewart=stewart)
 
     if np.any(box[:, 0] >= box[:, 1]):
-        empty = np.zeros((n, n, n), dtype=bool)
-        axes = tuple(np.full(n, np.nan) for _ in range(3))
         if progress:
             progress(1, 1)
-        return PositionWorkspace(
-            rpy, axes, empty, 0.0, 0.0, np.full((3, 2), np.nan), np.empty((0, 3)), box
-        )
+        nothing = np.zeros((n, n, n), dtype=bool)
+        return _empty(rpy, tuple(np.full(n, np.nan) for _ in range(3)), nothing, box)
     fine = _columns(box, n, check, progress)
     if not fine.inside.any():
-        empty = np.full((3, 2), np.nan)
-        return PositionWorkspace(
-            rpy, fine.axes, fine.inside, 0.0, 0.0, empty, np.empty((0, 3)), box
-        )
+        return _empty(rpy, fine.axes, fine.inside, box)
     volume = fine.volume
     # Error estimate, on the safe side: the largest change from grids of a half and a
     # third of the resolution (an overestimate for first-order or better convergence; two
@@ -212,19 +212,27 @@ def constant_orientation_workspace(
     # of the cells' midpoint-rule error indicators h^2/8 |second differences| (the errors
     # at the kinks of the column lengths, summed as if of random sign), plus the
     # bisection tolerance.
-    coarse = [_columns(box, n // k, check, None).volume for k in (2, 3)]
+    coarse = [_columns(box, max(2, n // k), check, None).volume for k in (2, 3)]
     area = fine.h[0] * fine.h[1]
     L = np.pad(fine.lengths, 1)
-    second = np.abs(L[2:, 1:-1] + L[:-2, 1:-1] + L[1:-1, 2:] + L[1:-1, :-2] - 4 * L[1:-1, 1:-1])
+    centre = 2.0 * L[1:-1, 1:-1]
+    second = np.abs(L[2:, 1:-1] + L[:-2, 1:-1] - centre) + np.abs(
+        L[1:-1, 2:] + L[1:-1, :-2] - centre
+    )
     indicators = 3.0 * area / 8.0 * math.sqrt(float(np.sum(second**2)))
     ends = len(fine.lower[2]) + len(fine.upper[2])
     tolerance = ends * area * fine.h[2] * 2.0**-BISECTION_STEPS
     volume_error = max(abs(volume - c) for c in coarse) + indicators + tolerance
     bounds = _extremes(fine.inside, fine.axes, box, fine.h, check)
-    surface = np.concatenate([_pts(fine.axes, *ends) for ends in (fine.lower, fine.upper)])
+    lower, upper = (_pts(fine.axes, *ends) for ends in (fine.lower, fine.upper))
     return PositionWorkspace(
-        rpy, fine.axes, fine.inside, volume, float(volume_error), bounds, surface, box
+        rpy, fine.axes, fine.inside, volume, float(volume_error), bounds, lower, upper, box
     )
+
+
+def _empty(rpy, axes, inside, box) -> PositionWorkspace:
+    nan, none = np.full((3, 2), np.nan), np.empty((0, 3))
+    return PositionWorkspace(rpy, axes, inside, 0.0, 0.0, nan, none, none, box)
 
 
 class _Columns(NamedTuple):
@@ -448,8 +456,13 @@ def tilt_poses(position, azimuth, tilt, yaw: float = 0.0) -> np.ndarray:
     turns the platform normal towards (cos a, sin a, 0), after a yaw ``yaw``.
     """
     az, tl = np.broadcast_arrays(np.asarray(azimuth, float), np.asarray(tilt, float))
-    axis = np.stack([-np.sin(az), np.cos(az), np.zeros_like(az)], axis=-1).reshape(-1, 3)
-    R = Rotation.from_rotvec(axis * tl.reshape(-1, 1)).as_matrix()
+    az, tl = az.reshape(-1), tl.reshape(-1)
+    # Rodrigues: R = I + sin(t) K + (1 - cos(t)) K^2 with K the cross matrix of the axis.
+    kx, ky = -np.sin(az), np.cos(az)
+    K = np.zeros((az.size, 3, 3))
+    K[:, 0, 2], K[:, 2, 0] = ky, -ky
+    K[:, 1, 2], K[:, 2, 1] = -kx, kx
+    R = np.eye(3) + np.sin(tl)[:, None, None] * K + (1 - np.cos(tl))[:, None, None] * (K @ K)
     R = R @ rotation_matrix([0.0, 0.0, 0.0, 0.0, 0.0, yaw])
     return _poses(np.asarray(position, dtype=float), euler_from_matrix(R))
 
