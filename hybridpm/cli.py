@@ -14,6 +14,7 @@ import numpy as np
 
 from .cli_dynamics import register as register_dynamics
 from .cli_synthesis import register as register_synthesis
+from .cli_workspace import register as register_workspace
 from .design import Design
 
 
@@ -149,7 +150,7 @@ def _run_serve(args) -> int:
     return serve(host=args.host, port=args.port)
 
 
-_REGISTRARS = [_register_kinematics, _register_serve, register_synthesis, register_dynamics]
+_REGISTRARS = [_register_kinematics, _register_serve, register_synthesis, register_dynamics, register_workspace]
 
 
 def build_parser() -> argparse.ArgumentParser:
