@@ -130,6 +130,14 @@ class Reachability:
     violations: dict
     _values: dict
 
+    def legs(self, index: int = 0) -> np.ndarray:
+        """Which legs (6,) of pose ``index`` have an actuator or a joint out of its limits."""
+        bad = np.zeros(6, dtype=bool)
+        for name, mask in self.violations.items():
+            if mask[index]:
+                bad[_legs_of(name)] = True
+        return bad
+
     def reasons(self, index: int = 0) -> list[str]:
         """Readable reasons why pose ``index`` is unreachable (empty when it is reachable).
 
@@ -152,6 +160,18 @@ class Reachability:
             )
             out.append(f"{name}: {text} is {bound}")
         return out
+
+
+def _legs_of(name: str) -> list[int]:
+    """0-based legs that the limit ``name`` concerns (every leg for the pose itself)."""
+    kind, _, rest = name.partition(" ")
+    if kind == "Motor":
+        return [int(MOTOR_LEGS[int(rest) - 1])]
+    if kind == "Piston":
+        return [int(PISTON_LEGS[int(rest) - 1])]
+    if kind in ("Leg", "Legs"):
+        return [int(v) - 1 for v in rest.split()[0].split("-")]
+    return list(range(6))
 
 
 def reachability(design: Design, poses) -> Reachability:

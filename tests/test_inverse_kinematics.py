@@ -97,3 +97,18 @@ def test_motor_and_ujoint_limits():
     # Sideways along the tangent of leg 1 (+x) turns motor 1 down to about 11 degrees.
     r = reachability(d, [1000, 0, 200, 0, 0, 0])
     assert any(t.startswith("Motor 1: 11.31 deg is below the minimum 15.00 deg") for t in r.reasons(0))
+
+
+def test_reachability_tells_which_legs_are_out_of_limits():
+    d = DEFAULT
+    r = reachability(d, [[1000, 0, 200, 0, 0, 0], [0, 0, 2000, 0, 0, 0], [np.nan] * 6])
+    assert r.legs(1).tolist() == [False] * 6
+    assert r.legs(2).all()
+    bad = r.legs(0)
+    # Motor 1 is out of range: leg 1 is flagged, and each flagged leg has a named reason.
+    assert bad[0]
+    reasons = " ".join(r.reasons(0))
+    for v in np.flatnonzero(bad):
+        assert f"Leg {v + 1} " in reasons or any(
+            name in reasons for name in (f"Motor {v // 2 + 1}", f"Piston {v // 2 + 1}")
+        )

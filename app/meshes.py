@@ -1,0 +1,98 @@
+"""Geometry of the mechanism's parts, built with trimesh in mm with z up.
+
+Moving parts are unit shapes placed by a pose and a scale at draw time: ``unit_rod`` runs
+from z = 0 to z = 1 with radius 1, so scale (r, r, L) makes a rod of radius r and length L.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import trimesh
+
+from hybridpm import Design
+from hybridpm.design import MOTOR_LEGS, RADIAL_AXES
+
+
+def unit_rod(sections: int = 24) -> trimesh.Trimesh:
+    """Cylinder of radius 1 from z = 0 to z = 1."""
+    rod = trimesh.creation.cylinder(radius=1.0, height=1.0, sections=sections)
+    rod.apply_translation([0.0, 0.0, 0.5])
+    return rod
+
+
+def ball() -> trimesh.Trimesh:
+    """Sphere of radius 1 at the origin (a spherical joint)."""
+    return trimesh.creation.icosphere(subdivisions=2, radius=1.0)
+
+
+def sizes(design: Design) -> dict[str, float]:
+    """Part dimensions (mm) that scale with the construction."""
+    r = design.outer_radius
+    return {
+        "rod": 0.018 * r,
+        "housing": 0.04 * r,
+        "piston_rod": 0.022 * r,
+        "joint": 0.05 * r,
+        "ball": 0.045 * r,
+        "plate": 0.03 * r,
+        "base": 0.04 * r,
+    }
+
+
+def base_plate(design: Design) -> trimesh.Trimesh:
+    """The fixed base: a hexagonal plate under the U-joints, its top at z = 0."""
+    s = sizes(design)
+    radius = 1.12 * design.outer_radius
+    plate = trimesh.creation.cylinder(radius=radius, height=s["base"], sections=6)
+    plate.apply_translation([0.0, 0.0, -s["base"] / 2 - s["joint"]])
+    return plate
+
+
+def universal_joints(design: Design) -> trimesh.Trimesh:
+    """The six U-joint blocks, and on the inner legs the motor bodies on the radial axes."""
+    s = sizes(design)
+    parts = []
+    for v, (point, axis) in enumerate(zip(design.base_points, RADIAL_AXES, strict=True)):
+        block = trimesh.creation.box(extents=[2 * s["joint"]] * 3)
+        block.apply_translation(point)
+        parts.append(block)
+        # The first U-joint axis is radial through the origin: draw it as a shaft, and on
+        # a motor leg as the motor that drives it.
+        length = 4 * s["joint"] if v in MOTOR_LEGS else 2.6 * s["joint"]
+        radius = 0.8 * s["joint"] if v in MOTOR_LEGS else 0.35 * s["joint"]
+        shaft = trimesh.creation.cylinder(radius=radius, height=length, sections=24)
+        shaft.apply_transform(_z_to(axis))
+        offset = -0.5 * length - s["joint"] if v in MOTOR_LEGS else 0.0
+        shaft.apply_translation(point + offset * axis)
+        parts.append(shaft)
+    return trimesh.util.concatenate(parts)
+
+
+def platform_plate(design: Design) -> trimesh.Trimesh:
+    """The moving platform in its own frame: a solid triangle through the outer anchors."""
+    corners = design.platform_points[1::2, :2]
+    s = sizes(design)
+    # Round the corners a little outside the anchors so the balls sit on the plate.
+    grown = corners * (1 + 1.2 * s["ball"] / design.platform_outer)
+    vertices_2d = np.asarray(grown)
+    faces_2d = np.array([[0, 1, 2]])
+    plate = trimesh.creation.extrude_triangulation(vertices_2d, faces_2d, height=s["plate"])
+    plate.apply_translation([0.0, 0.0, s["ball"] * 0.2])
+    return plate
+
+
+def _z_to(direction: np.ndarray) -> np.ndarray:
+    """4x4 rotation taking +z to the unit ``direction``."""
+    return trimesh.geometry.align_vectors([0.0, 0.0, 1.0], direction)
+
+
+def quaternions_z_to(directions: np.ndarray) -> np.ndarray:
+    """Quaternions (w, x, y, z) of the shortest rotations taking +z to unit directions (N, 3)."""
+    d = np.asarray(directions, dtype=float)
+    # q = (1 + z . d, z x d) normalised; z x d = (-d_y, d_x, 0).
+    q = np.stack([1.0 + d[:, 2], -d[:, 1], d[:, 0], np.zeros(len(d))], axis=1)
+    norm = np.linalg.norm(q, axis=1)
+    flip = norm < 1e-9  # d = -z: turn half a revolution about x
+    q[flip] = [0.0, 1.0, 0.0, 0.0]
+    norm[flip] = 1.0
+    return q / norm[:, None]

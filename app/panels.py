@@ -1,0 +1,8 @@
+"""Extra panels of the app, each a function ``build(session)`` that adds its own tab.
+
+They are built in this order between the File and Help tabs.
+"""
+
+from __future__ import annotations
+
+EXTRA_PANELS: list = []
