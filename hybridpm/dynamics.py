@@ -35,6 +35,7 @@ from .pose import as_batch, rotation_matrix
 from .statics import holding_from_state, transpose_map
 from .trajectory import Trajectory
 from .units import DEFAULT_LENGTH_UNIT, si_design, si_linear
+from .vec3 import cross, dot
 
 #: Names of the inverse-dynamics formulations.
 METHODS = ("newton-euler", "lagrange")
@@ -103,8 +104,11 @@ class _Motion:
         self.jx, self.jq = constraint_jacobians(self.design, self.poses, self.q)
         self.rotation = rotation_matrix(self.poses)
         v, w = self.twists[:, None, :3], self.twists[:, None, 3:]
-        #: Anchor velocities (N, 6, 3).
-        self.adot = v + np.cross(w, self.state.arm)
+        arm = self.state.arm
+        #: Anchor velocities and accelerations (N, 6, 3).
+        self.adot = v + cross(w, arm)
+        acc, alpha = self.twist_rates[:, None, :3], self.twist_rates[:, None, 3:]
+        self.addot = acc + cross(alpha, arm) + cross(w, cross(w, arm))
 
 
 def _rows(name: str, value, n: int) -> np.ndarray:
@@ -132,7 +136,7 @@ def _leg_inertia(frames: LegFrames, massprops: MassProperties, x: np.ndarray) ->
     axial = massprops.cylinder.axial_inertia + massprops.rod.axial_inertia
     transverse = massprops.cylinder.transverse_inertia + massprops.rod.transverse_inertia
     u = frames.u
-    return transverse * x + (axial - transverse) * u * np.sum(u * x, axis=-1, keepdims=True)
+    return transverse * x + (axial - transverse) * u * dot(u, x, keepdims=True)
 
 
 def _has_legs(massprops: MassProperties) -> bool:
@@ -149,24 +153,19 @@ def _leg_velocities(massprops: MassProperties, z: np.ndarray, pz: np.ndarray):
 
 def _actuator_motion(motion: _Motion) -> tuple[np.ndarray, np.ndarray]:
     """Actuator rates and accelerations by differentiating the closed-form IK twice."""
-    state = motion.state
-    arm = state.arm
-    w = motion.twists[:, None, 3:]
-    acc, alpha = motion.twist_rates[:, None, :3], motion.twist_rates[:, None, 3:]
-    ad = motion.adot
-    add = acc + np.cross(alpha, arm) + np.cross(w, np.cross(w, arm))
+    state, ad, add = motion.state, motion.adot, motion.addot
     # Motors: theta = atan2(a, b) with a = A_z, b = A . tangent.
     A, Ad, Add = state.anchor[:, :3], ad[:, :3], add[:, :3]
     a, da, dda = A[..., 2], Ad[..., 2], Add[..., 2]
-    b, db, ddb = (np.sum(X * _TANGENT_M, axis=-1) for X in (A, Ad, Add))
+    b, db, ddb = (dot(X, _TANGENT_M) for X in (A, Ad, Add))
     rho2 = a * a + b * b
     theta_d = (b * da - a * db) / rho2
     theta_dd = (b * dda - a * ddb) / rho2 - 2 * theta_d * (a * da + b * db) / rho2
     # Pistons: L = |d|.
     d, dd, ddd = state.leg[:, 3:], ad[:, 3:], add[:, 3:]
     length = state.length[:, 3:]
-    length_d = np.sum(d * dd, axis=-1) / length
-    length_dd = (np.sum(dd * dd, axis=-1) + np.sum(d * ddd, axis=-1) - length_d**2) / length
+    length_d = dot(d, dd) / length
+    length_dd = (dot(dd, dd) + dot(d, ddd) - length_d**2) / length
     rates = np.concatenate([theta_d, length_d], axis=1)
     accels = np.concatenate([theta_dd, length_dd], axis=1)
     return rates, accels
@@ -196,42 +195,43 @@ def actuator_motion(design: Design, poses, twists, twist_rates, length_unit=DEFA
 def _newton_euler(
     motion: _Motion, massprops: MassProperties
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    g = massprops.gravity
     mass, c, inertia = _moving_body(motion, massprops)
     w, alpha = motion.twists[:, 3:], motion.twist_rates[:, 3:]
-    a_com = motion.twist_rates[:, :3] + np.cross(alpha, c) + np.cross(w, np.cross(w, c))
-    force = mass * a_com
+    a_com = motion.twist_rates[:, :3] + cross(alpha, c) + cross(w, cross(w, c))
+    force = mass * (a_com - g)
     moment = np.einsum("nij,nj->ni", inertia, alpha)
-    moment += np.cross(w, np.einsum("nij,nj->ni", inertia, w))
-    wrench = np.concatenate([force, moment + np.cross(c, force)], axis=1)
+    moment += cross(w, np.einsum("nij,nj->ni", inertia, w))
+    wrench = np.concatenate([force, moment + cross(c, force)], axis=1)
     rates, accels = _actuator_motion(motion)
     if _has_legs(massprops):
         wrench += _leg_wrench(motion, massprops)
     tau = transpose_map(motion.jx, motion.jq, wrench)
     tau += massprops.input_inertia * accels
-    tau += holding_from_state(massprops, motion.poses, motion.state, motion.jx, motion.jq)
+    # The thesis rods move along their legs: only the weight component along the leg acts.
+    unit = motion.state.leg[:, 3:] / motion.state.length[:, 3:, None]
+    tau[:, 3:] -= massprops.rod_mass * dot(unit, g)
     return tau, rates, accels
 
 
 def _leg_wrench(motion: _Motion, massprops: MassProperties) -> np.ndarray:
-    """Inertia wrenches of the leg bodies, reduced to a wrench about the platform origin."""
+    """Newton-Euler wrenches of the leg bodies (weight included), reduced to the platform."""
     state = motion.state
     frames = LegFrames(state.leg)
-    w = motion.twists[:, None, 3:]
-    acc, alpha = motion.twist_rates[:, None, :3], motion.twist_rates[:, None, 3:]
     z = motion.adot[:, :, None, :]
-    zz = (acc + np.cross(alpha, state.arm) + np.cross(w, np.cross(w, state.arm)))[:, :, None, :]
+    zz = motion.addot[:, :, None, :]
     _, omega = frames.rates(z)
     dpz, domega = frames.rate_derivatives(z, z)
     pz2, omega2 = frames.rates(zz)
     udd, leg_alpha = dpz + pz2, domega + omega2
     a_cyl, a_rod = _leg_velocities(massprops, zz, udd)
     moment = _leg_inertia(frames, massprops, leg_alpha)
-    moment += np.cross(omega, _leg_inertia(frames, massprops, omega))
-    cyl, rod = massprops.cylinder, massprops.rod
-    f = frames.anchor_forces(cyl.mass * a_cyl, rod.mass * a_rod, moment, cyl.offset, rod.offset)[
-        :, :, 0
-    ]
-    return np.concatenate([f.sum(axis=1), np.cross(state.arm, f).sum(axis=1)], axis=1)
+    moment += cross(omega, _leg_inertia(frames, massprops, omega))
+    cyl, rod, g = massprops.cylinder, massprops.rod, massprops.gravity
+    f = frames.anchor_forces(
+        cyl.mass * (a_cyl - g), rod.mass * (a_rod - g), moment, cyl.offset, rod.offset
+    )[:, :, 0]
+    return np.concatenate([f.sum(axis=1), cross(state.arm, f).sum(axis=1)], axis=1)
 
 
 # ---------------------------------------------------------------- Lagrange-Euler
@@ -249,24 +249,24 @@ def _jacobian_derivative(motion: _Motion, delta, dq, y, s) -> np.ndarray:
     arm = state.arm[:, :, None, :]
     dv, dw = _split(delta)
     sv, sw = _split(s)
-    darm = np.cross(dw, arm)
+    darm = cross(dw, arm)
     d_anchor = dv + darm
-    s_anchor = sv + np.cross(sw, arm)
-    turn = np.cross(sw, darm)
+    s_anchor = sv + cross(sw, arm)
+    turn = cross(sw, darm)
     theta = motion.q[:, :3]
     normal = motor_normals(theta)[:, :, None, :]
     inplane = motor_inplane(theta)[:, :, None, :]
     m_anchor, m_turn = d_anchor[:, :3], turn[:, :3]
     motor = (
-        np.sum(m_anchor * inplane, axis=-1) * y[:, :3]
-        + dq[:, :3] * np.sum(inplane * s_anchor[:, :3], axis=-1)
-        - np.sum(normal * m_turn, axis=-1)
+        dot(m_anchor, inplane) * y[:, :3]
+        + dq[:, :3] * dot(inplane, s_anchor[:, :3])
+        - dot(normal, m_turn)
     )
     length = state.length[:, 3:, None, None]
     u = state.leg[:, 3:, None, :] / length
     p_anchor = d_anchor[:, 3:]
-    du = (p_anchor - u * np.sum(u * p_anchor, axis=-1, keepdims=True)) / length
-    piston = -np.sum(du * s_anchor[:, 3:], axis=-1) - np.sum(u * turn[:, 3:], axis=-1)
+    du = (p_anchor - u * dot(u, p_anchor, keepdims=True)) / length
+    piston = -dot(du, s_anchor[:, 3:]) - dot(u, turn[:, 3:])
     return np.linalg.solve(motion.jx, np.concatenate([motor, piston], axis=1))
 
 
@@ -298,7 +298,7 @@ def _platform_momentum_derivative(mass, c, inertia_o, t, dw) -> np.ndarray:
 def _anchor_velocities(arm, s) -> np.ndarray:
     """Anchor velocities K_A y = s_v + s_omega x arm (N, 6, K, 3) for twists s = J y (N, 6, K)."""
     sv, sw = _split(s)
-    return sv + np.cross(sw, arm)
+    return sv + cross(sw, arm)
 
 
 def _anchor_rate_change(arm, r, s, dw) -> np.ndarray:
@@ -309,7 +309,7 @@ def _anchor_rate_change(arm, r, s, dw) -> np.ndarray:
     """
     sw = _split(s)[1]
     turn = np.swapaxes(dw, 1, 2)[:, None]
-    return _anchor_velocities(arm, r) + np.cross(sw, np.cross(turn, arm))
+    return _anchor_velocities(arm, r) + cross(sw, cross(turn, arm))
 
 
 class _Lagrangian:
@@ -425,8 +425,8 @@ class _Lagrangian:
         kdot_qdot = tuple(np.einsum("nvki,nk->nvi", part, qdot)[:, :, None] for part in kdot)
         mdot_qdot = self._leg_gram(kdot, vel)[..., 0] + self._leg_gram(cols_vel, kdot_qdot)[:, :, 0]
         # Mdot_b omega: the leg inertia turns with the leg, d(I) = spin (du u^T + u du^T).
-        u_w = np.sum(u * omega, axis=-1, keepdims=True)
-        turned = spin * (udot * u_w + u * np.sum(udot * omega, axis=-1, keepdims=True))
+        u_w = dot(u, omega, keepdims=True)
+        turned = spin * (udot * u_w + u * dot(udot, omega, keepdims=True))
         mdot_qdot += np.einsum("nvki,nvi->nk", cols_vel[2], turned[:, :, 0])
         # d/dq_k: the anchors move by K_A e_k, and K_A qdot changes by dz.
         dz = _anchor_rate_change(arm, dj_dq, np.repeat(t[:, :, None], 6, axis=2), self.J[:, 3:])
@@ -485,7 +485,7 @@ def kinetic_energy(
     motion = _Motion(design, poses, twists, length_unit=length_unit)
     mass, c, inertia = _moving_body(motion, massprops)
     v, w = motion.twists[:, :3], motion.twists[:, 3:]
-    v_com = v + np.cross(w, c)
+    v_com = v + cross(w, c)
     energy = 0.5 * mass * np.sum(v_com**2, axis=1) + 0.5 * np.einsum("ni,nij,nj->n", w, inertia, w)
     rates = np.einsum("nij,nj->ni", motion.jx, motion.twists) / motion.jq
     energy += 0.5 * (massprops.input_inertia * rates**2).sum(axis=1)

@@ -19,12 +19,9 @@ from __future__ import annotations
 import numpy as np
 
 from .design import ACTUATOR_LEGS, RADIAL_AXES
+from .vec3 import cross, dot
 
 _E1 = RADIAL_AXES[ACTUATOR_LEGS][None, :, None, :]
-
-
-def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    return np.sum(a * b, axis=-1, keepdims=True)
 
 
 class LegFrames:
@@ -42,30 +39,32 @@ class LegFrames:
         length = np.linalg.norm(legs, axis=-1)[:, :, None, None]
         self.u = legs[:, :, None, :] / length
         self.length = length
-        self._c = _dot(self.u, _E1)
+        self._c = dot(self.u, _E1, keepdims=True)
         self._kappa = self._c / (1 - self._c**2)
 
     def rates(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(pz, omega) for anchor velocities z (N, 6, K, 3): udot and the leg angular velocity."""
         u, length = self.u, self.length
-        pz = (z - u * _dot(u, z)) / length
-        y = np.cross(u, z)
-        omega = (y + self._kappa * _dot(y, _E1) * u) / length
+        pz = (z - u * dot(u, z, keepdims=True)) / length
+        y = cross(u, z)
+        omega = (y + self._kappa * dot(y, _E1, keepdims=True) * u) / length
         return pz, omega
 
     def rate_derivatives(self, x: np.ndarray, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Derivatives of :meth:`rates` (z held fixed) when the anchors move by x (N, 6, K, 3)."""
         u, length, c = self.u, self.length, self._c
         pz, omega = self.rates(z)
-        px, _ = self.rates(x)  # px = du for the anchor displacement x
-        dlen = _dot(u, x) / length  # dL / L
-        dpz = -dlen * pz - (px * _dot(u, z) + u * _dot(px, z)) / length
-        y = np.cross(u, z)
-        dy = np.cross(px, z)
-        big_x = _dot(y, _E1)
-        dkappa = (1 + c**2) / (1 - c**2) ** 2 * _dot(px, _E1)
+        px = pz if x is z else self.rates(x)[0]  # du for the anchor displacement x
+        dlen = dot(u, x, keepdims=True) / length  # dL / L
+        dpz = -dlen * pz - (px * dot(u, z, keepdims=True) + u * dot(px, z, keepdims=True)) / length
+        y = cross(u, z)
+        dy = cross(px, z)
+        big_x = dot(y, _E1, keepdims=True)
+        dkappa = (1 + c**2) / (1 - c**2) ** 2 * dot(px, _E1, keepdims=True)
         domega_l = (
-            dy + (dkappa * big_x + self._kappa * _dot(dy, _E1)) * u + self._kappa * big_x * px
+            dy
+            + (dkappa * big_x + self._kappa * dot(dy, _E1, keepdims=True)) * u
+            + self._kappa * big_x * px
         )
         domega = domega_l / length - dlen * omega
         return dpz, domega
@@ -79,5 +78,5 @@ class LegFrames:
         """
         u, length = self.u, self.length
         radial = cyl_offset * cyl_force - rod_offset * rod_force
-        spin = moment + self._kappa * _dot(u, moment) * _E1
-        return rod_force + (radial - u * _dot(u, radial) + np.cross(spin, u)) / length
+        spin = moment + self._kappa * dot(u, moment, keepdims=True) * _E1
+        return rod_force + (radial - u * dot(u, radial, keepdims=True) + cross(spin, u)) / length

@@ -18,6 +18,7 @@ from .legbodies import LegFrames
 from .massprops import MassProperties
 from .pose import as_batch, rotation_matrix
 from .units import DEFAULT_LENGTH_UNIT, length_scale, si_design, si_linear
+from .vec3 import cross
 
 
 def load_wrench(
@@ -115,7 +116,7 @@ def holding_from_state(massprops, poses, state: LegState, jx, jq) -> np.ndarray:
         zero = np.zeros((1, 1, 1, 3))
         f = frames.anchor_forces(cyl.mass * g, rod.mass * g, zero, cyl.offset, rod.offset)[:, :, 0]
         load[:, :3] += f.sum(axis=1)
-        load[:, 3:] += np.cross(state.arm, f).sum(axis=1)
+        load[:, 3:] += cross(state.arm, f).sum(axis=1)
     tau = -transpose_map(jx, jq, load)
     unit = state.leg[:, 3:] / state.length[:, 3:, None]
     tau[:, 3:] -= massprops.rod_mass * (unit @ g)
