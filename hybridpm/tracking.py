@@ -23,14 +23,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from .design import ACTUATOR_NAMES, Design
-from .forward import _newton, _validate_actuators
+from .forward import _validate_actuators, forward_kinematics
 from .jacobian import (
+    SINGULARITY_CLASSES,
     SINGULARITY_TOL,
     conditioning,
     constraint_jacobians,
-    forward_velocity,
     pose_rate_from_twist,
     singularity,
+    singularity_codes,
 )
 from .kinematics import inverse_kinematics, reachability
 from .pose import as_batch, rotation_matrix, wrap_angle
@@ -146,12 +147,13 @@ class LiveStep:
 
 @dataclass(frozen=True)
 class _State:
-    """A good point of the path: pose, actuators, sign of det J_x and motor entries of J_q."""
+    """A good point of the path: pose, actuators and the constraint Jacobians there."""
 
     pose: np.ndarray
     actuators: np.ndarray
+    jx: np.ndarray
+    jq: np.ndarray
     det_sign: float
-    motor_jq: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -306,7 +308,9 @@ class _Tracker:
         poses = np.full((m, 6), np.nan)
         state, failure = self._assess(start, path[0], None)
         if failure is not None:
-            return self._result(poses, 0, 0.0, _State(start, path[0], 0.0, np.zeros(3)), failure, 0)
+            return self._result(
+                poses, 0, 0.0, _State(start, path[0], np.eye(6), np.ones(6), 0.0), failure, 0
+            )
         poses[0] = start
         steps = 0
         h = 1.0
@@ -352,26 +356,27 @@ class _Tracker:
 
         J_x is regular here: every accepted state passed the singularity margin.
         """
-        twist = forward_velocity(self.design, state.pose, delta)
+        # forward_velocity, from the Jacobians already at hand: J_x twist = J_q qdot.
+        twist = np.linalg.solve(state.jx, state.jq * delta)
         speed = np.linalg.norm(twist[:3]) + self.length * np.linalg.norm(twist[3:])
         reach = MAX_MOTION * self.length / speed if speed > 0 else np.inf
         return pose_rate_from_twist(state.pose, twist), reach
 
     def _trial(self, state: _State, q: np.ndarray, predicted: np.ndarray):
         """Correct the predicted pose for actuators ``q``: (new state, None) or (None, why)."""
-        res = _newton(self.design, q[None], predicted[None], CORRECTOR_ITERATIONS)
-        status = str(res.status[0])
+        res = forward_kinematics(self.design, q, predicted, max_iterations=CORRECTOR_ITERATIONS)
+        status = res.status
         if status == "wrong branch":
             # A motor anchor crossed to the other side of its radial axis: the motor
             # entry of J_q changed sign, most likely the one that was smallest.
-            name = ACTUATOR_NAMES[int(np.argmin(state.motor_jq))]
+            name = ACTUATOR_NAMES[int(np.argmin(state.jq[:3]))]
             return None, _crossed("second kind", f"the leg of {name} passes its radial axis")
         if status == "singular":
             # Newton does not return a singular solution; the prediction is close to it.
             return None, _met(self._nearest_class(predicted), "the corrector lands on it")
         if status != "converged":
             return None, _stuck(f"the corrector ends {status}")
-        pose = res.pose[0]
+        pose = res.pose
         moved = pose_gap(predicted, state.pose, self.length)
         if pose_gap(pose, predicted, self.length) > JUMP_RATIO * moved + _JUMP_FLOOR * self.length:
             return None, _stuck("the corrector jumps away from the prediction")
@@ -387,7 +392,8 @@ class _Tracker:
         if flipped.size:
             names = ", ".join(ACTUATOR_NAMES[k] for k in flipped)
             return None, _crossed("second kind", f"the leg of {names} passes its radial axis")
-        cls = singularity(self.design, pose, self.margin)
+        code = singularity_codes(jx[None], jq[None, :3], self.length, self.margin)[0]
+        cls = SINGULARITY_CLASSES[code]
         if cls != "none":
             return None, _met(cls, f"closer than the margin {self.margin:g}")
         if self.limits:
@@ -395,7 +401,7 @@ class _Tracker:
             if not reach.ok[0]:
                 reasons = "; ".join(reach.reasons(0))
                 return None, _Failure("limits", "leaves the limits", reasons, True)
-        return _State(pose, q, det_sign, jq[:3]), None
+        return _State(pose, q, jx, jq, det_sign), None
 
     def _nearest_class(self, pose: np.ndarray) -> str:
         """Class of the singularity nearest to a pose: the first shown as the tolerance grows."""
@@ -479,9 +485,9 @@ def _validate_start(design: Design, first: np.ndarray, start_pose) -> np.ndarray
         )
     if err <= _POLISHED:
         return start
-    res = _newton(design, first[None], start[None], CORRECTOR_ITERATIONS)
+    res = forward_kinematics(design, first, start, max_iterations=CORRECTOR_ITERATIONS)
     # A start that cannot be polished is judged as it is, by the tracker's own checks.
-    return res.pose[0] if res.converged[0] else start
+    return res.pose if res.converged else start
 
 
 def _single(values, name: str) -> np.ndarray:

@@ -297,7 +297,7 @@ def test_the_step_checks_reject_a_far_correction_and_a_det_sign_change():
     )
     assert new is None and failure.event == "no convergence" and not failure.bracket
     assert "jumps away" in failure.detail
-    flipped = _State(state.pose, q, -state.det_sign, state.motor_jq)
+    flipped = _State(state.pose, q, state.jx, state.jq, -state.det_sign)
     new, failure = tracker._trial(flipped, inverse_kinematics(DEFAULT, near), near)
     assert new is None and failure.event == "first kind" and failure.bracket
     assert "det J_x changes sign" in failure.detail
