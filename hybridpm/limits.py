@@ -60,15 +60,14 @@ def _leg_radius(design: Design, leg_radius: float | None) -> float:
     return radius
 
 
-def _gap2(b, c, f, a, e, inv_a, inv_e, rr):
-    """Squared distances between segments P + s d1 and Q + t d2, s, t in [0, 1].
+def _closest(b, c, f, a, e, inv_a, inv_e):
+    """Parameters (s, t) in [0, 1] of the closest points of segments P + s d1, Q + t d2.
 
     Inputs are broadcastable arrays of b = d1 . d2, c = d1 . r, f = d2 . r with r = P - Q,
-    a = |d1|^2, e = |d2|^2 (both > 0), their reciprocals and rr = |r|^2.  The closest
-    points are those of Ericson, Real-Time Collision Detection, 5.1.9: s from the infinite
-    lines, t clamped, then s again from the clamped t; at the optimum of this convex
-    quadratic each parameter is the clamped minimiser for the other, so the last step is
-    exact in every case.
+    a = |d1|^2, e = |d2|^2 (both > 0) and their reciprocals.  This is the method of
+    Ericson, Real-Time Collision Detection, 5.1.9: s from the infinite lines, t clamped,
+    then s again from the clamped t; at the optimum of this convex quadratic each parameter
+    is the clamped minimiser for the other, so the last step is exact in every case.
     """
     # a e - b^2 >= 0; for (nearly) parallel legs any start value of s in [0, 1] is right.
     den = a * e
@@ -86,11 +85,7 @@ def _gap2(b, c, f, a, e, inv_a, inv_e, rr):
     s -= c
     s *= inv_a
     _unit_clip(s)
-    gap = a * s * s
-    gap += e * t * t
-    gap += 2.0 * (s * c - t * f - s * t * b)
-    gap += rr
-    return gap
+    return s, t
 
 
 def _unit_clip(x: np.ndarray) -> None:
@@ -99,19 +94,37 @@ def _unit_clip(x: np.ndarray) -> None:
     np.minimum(x, 1.0, out=x)
 
 
+def _gap2(d1, d2, r, s, t):
+    """|r + s d1 - t d2|^2 from (x, y, z) tuples of broadcastable arrays (r[2] may be 0).
+
+    Summing the squared components of the gap vector keeps touching segments at a gap of
+    0 to rounding, unlike the expanded quadratic.
+    """
+    total = 0.0
+    for k in range(3):
+        g = s * d1[k]
+        g -= t * d2[k]
+        g += r[k]
+        total = total + g * g
+    return total
+
+
 def segment_distance(p0, p1, q0, q1) -> np.ndarray:
     """Smallest distances between segments p0-p1 and q0-q1, points (3,) or (N, 3).
 
     Returns a scalar or (N,); both segments must have positive length.
     """
-    p0, p1, q0, q1 = (np.asarray(v, dtype=float) for v in (p0, p1, q0, q1))
+    arrays = [np.asarray(v, dtype=float) for v in (p0, p1, q0, q1)]
+    single = all(v.ndim == 1 for v in arrays)
+    p0, p1, q0, q1 = (np.atleast_2d(v) for v in arrays)
     d1, d2, r = p1 - p0, q1 - q0, p0 - q0
     a, e = np.sum(d1 * d1, axis=-1), np.sum(d2 * d2, axis=-1)
     if np.any(a <= 0) or np.any(e <= 0):
         raise ValueError("segments must have positive length")
     b, c, f = (np.sum(u * w, axis=-1) for u, w in ((d1, d2), (d1, r), (d2, r)))
-    gap2 = _gap2(b, c, f, a, e, 1.0 / a, 1.0 / e, np.sum(r * r, axis=-1))
-    return np.sqrt(np.maximum(gap2, 0.0))
+    s, t = _closest(b, c, f, a, e, 1.0 / a, 1.0 / e)
+    out = np.sqrt(_gap2(d1.T, d2.T, r.T, s, t))
+    return out[0] if single else out
 
 
 def _pair_gaps(design: Design, d: tuple, len2: np.ndarray):
@@ -133,7 +146,8 @@ def _pair_gaps(design: Design, d: tuple, len2: np.ndarray):
         c += dy[i] * ry
         f = dx[j] * rx
         f += dy[j] * ry
-        yield _gap2(b, c, f, len2[i], len2[j], inv[i], inv[j], rx * rx + ry * ry)
+        s, t = _closest(b, c, f, len2[i], len2[j], inv[i], inv[j])
+        yield _gap2((dx[i], dy[i], dz[i]), (dx[j], dy[j], dz[j]), (rx, ry, 0.0), s, t)
 
 
 def leg_clearances(design: Design, poses) -> np.ndarray:
@@ -148,8 +162,7 @@ def leg_clearances(design: Design, poses) -> np.ndarray:
         sl = slice(start, start + _CHUNK)
         d = _leg_components(design, R[sl], arr[sl, :3])
         len2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
-        gap2 = np.concatenate(list(_pair_gaps(design, d, len2)))
-        out[sl] = np.sqrt(np.maximum(gap2, 0.0)).T
+        out[sl] = np.sqrt(np.concatenate(list(_pair_gaps(design, d, len2)))).T
     return out[0] if single else out
 
 
