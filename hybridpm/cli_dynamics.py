@@ -127,19 +127,19 @@ def _spec_pose(text: str, spec: str) -> np.ndarray:
     return pose
 
 
-def parse_trajectory(spec: str, design, samples: int | None = None):
-    """The :class:`~hybridpm.trajectory.Trajectory` named by a SPEC string (see ``SPEC_HELP``)."""
-    from . import trajectory as tr
+def parse_trajectory(spec: str, design, samples: int | None = None, length_unit: str = "mm"):
+    """The trajectory named by a SPEC string (see ``SPEC_HELP``) and warnings about it.
+
+    Returns (:class:`~hybridpm.trajectory.Trajectory`, list of str).  Lengths of the spec are
+    in ``length_unit``, like the design; a recorded file is converted from its millimetres.
+    """
     from .cli import UsageError
 
     kind, _, rest = spec.partition(":")
-    n = _DEFAULT_SAMPLES if samples is None else samples
-    home = design.reset_pose
     if kind == "file":
         if not rest:
             raise UsageError(f"bad --trajectory {spec!r}: file needs a PATH")
-        times, poses = _read_recording(rest)
-        return tr.from_samples(times, poses, samples)
+        return _recorded(rest, design, samples, length_unit)
     fields = rest.split(":") if rest else []
     shapes = {"rest": (1,), "quintic": (2, 3), "circle": (2, 3), "sine": (4,)}
     if kind not in shapes:
@@ -151,48 +151,61 @@ def parse_trajectory(spec: str, design, samples: int | None = None):
         raise UsageError(
             f"bad --trajectory {spec!r}: {kind} takes {counts} ':'-separated fields, got {len(fields)}"
         )
+    n = _DEFAULT_SAMPLES if samples is None else samples
     try:
-        if kind == "rest":
-            return tr.hold(home, _number(fields[0], "T", spec), n)
-        if kind == "quintic":
-            poses = [_spec_pose(f, spec) for f in fields[:-1]]
-            start, goal = (home, poses[0]) if len(poses) == 1 else poses
-            return tr.quintic(start, goal, _number(fields[-1], "T", spec), n)
-        if kind == "circle":
-            turns = _number(fields[2], "TURNS", spec) if len(fields) == 3 else 1.0
-            radius, period = _number(fields[0], "RADIUS", spec), _number(fields[1], "PERIOD", spec)
-            return tr.circle(home, radius, period, n, turns)
-        coord = fields[0]
-        amplitude = _number(fields[1], "AMPL", spec)
-        if coord in tr.COORDINATES[3:]:
-            amplitude = math.radians(amplitude)
-        return tr.sine(
-            home,
-            coord,
-            amplitude,
-            _number(fields[2], "FREQ", spec),
-            _number(fields[3], "T", spec),
-            n,
-        )
+        return _generated(kind, fields, spec, design.reset_pose, n), []
     except ValueError as exc:
         raise UsageError(f"bad --trajectory {spec!r}: {exc}") from None
 
 
-def _read_recording(path: str):
-    """Times (s) and poses (design unit, rad) of a recorded ``.ikd`` file."""
+def _generated(kind: str, fields: list[str], spec: str, home: np.ndarray, n: int):
+    from . import trajectory as tr
+
+    if kind == "rest":
+        return tr.hold(home, _number(fields[0], "T", spec), n)
+    if kind == "quintic":
+        poses = [_spec_pose(f, spec) for f in fields[:-1]]
+        start, goal = (home, poses[0]) if len(poses) == 1 else poses
+        return tr.quintic(start, goal, _number(fields[-1], "T", spec), n)
+    if kind == "circle":
+        turns = _number(fields[2], "TURNS", spec) if len(fields) == 3 else 1.0
+        radius, period = _number(fields[0], "RADIUS", spec), _number(fields[1], "PERIOD", spec)
+        return tr.circle(home, radius, period, n, turns)
+    amplitude = _number(fields[1], "AMPL", spec)
+    if fields[0] in tr.COORDINATES[3:]:
+        amplitude = math.radians(amplitude)
+    frequency, duration = _number(fields[2], "FREQ", spec), _number(fields[3], "T", spec)
+    return tr.sine(home, fields[0], amplitude, frequency, duration, n)
+
+
+def _recorded(path: str, design, samples: int | None, length_unit: str):
+    """A trajectory through the poses of an ``.ikd`` file (which holds millimetres)."""
     from .cli import UsageError
+    from .ikd import read_ikd
+    from .trajectory import from_samples
+    from .units import length_scale
 
     try:
-        from . import ikd
-    except ImportError:
-        raise UsageError(
-            "file: trajectories need the .ikd reader hybridpm.ikd, which is not installed"
-        ) from None
-    try:
-        record = ikd.read_ikd(path)
+        record = read_ikd(path)
     except OSError as exc:
         raise UsageError(f"cannot read {path}: {exc.strerror or exc}") from None
-    return record.times, record.poses
+    except ValueError as exc:
+        raise UsageError(f"{path}: {exc}") from None
+    to_unit = length_scale("mm") / length_scale(length_unit)
+    poses = record.poses
+    poses[:, :3] *= to_unit
+    notes = []
+    given = np.array([design.inner_radius, design.outer_radius, design.stroke])
+    recorded = np.array([record.inner_radius, record.outer_radius, record.stroke]) * to_unit
+    if not np.allclose(given, recorded, rtol=1e-9):
+        notes.append(
+            f"warning: {path} was recorded with radii {record.inner_radius:g}, "
+            f"{record.outer_radius:g} mm and stroke {record.stroke:g} mm, not the ones given"
+        )
+    try:
+        return from_samples(record.times, poses, samples), notes
+    except ValueError as exc:
+        raise UsageError(f"{path}: {exc}") from None
 
 
 def _run_dynamics(args) -> int:
@@ -208,7 +221,7 @@ def _run_dynamics(args) -> int:
         raise UsageError(f"--samples must be at least 2, got {args.samples}")
     design = design_from(args)
     scale = length_scale(args.length_unit)
-    traj = parse_trajectory(args.trajectory, design, args.samples)
+    traj, notes = parse_trajectory(args.trajectory, design, args.samples, args.length_unit)
     mass = MassProperties.uniform(
         args.mass,
         design.platform_outer * scale,
@@ -241,6 +254,7 @@ def _run_dynamics(args) -> int:
         "method": args.method,
         "reachable": not bad.size,
         "exceedances": [e.as_dict() for e in exceeded],
+        "warnings": notes,
     }
     lines = [
         f"{len(traj)} samples over {payload['duration_s']:.6g} s ({args.method})",
@@ -259,7 +273,7 @@ def _run_dynamics(args) -> int:
             f"warning: {bad.size} samples outside the limits, first at t = {traj.times[first]:.6g} s: "
             + "; ".join(reach.reasons(first))
         )
-    lines += [f"limit exceeded: {e}" for e in exceeded]
+    lines += notes + [f"limit exceeded: {e}" for e in exceeded]
     if args.csv:
         _write_csv(args.csv, traj, result, args.length_unit)
     emit(payload, args.json, "\n".join(lines))

@@ -220,7 +220,9 @@ def from_samples(times, poses, samples: int | None = None) -> Trajectory:
     Parameters
     ----------
     times : array (N,)
-        Strictly increasing times (s), N >= 2.
+        Non-decreasing times (s).  A sample that repeats the time and pose of the one
+        before it is dropped (a recorder may write one twice); a different pose at the same
+        time is a jump and is rejected.  At least 2 distinct times.
     poses : array (N, 6)
         Recorded poses (design unit, radians); angles are unwrapped before interpolation, so
         the result may leave [-pi, pi) but never jumps.
@@ -231,16 +233,29 @@ def from_samples(times, poses, samples: int | None = None) -> Trajectory:
     line at constant speed.
     """
     t = np.array(times, dtype=float)
-    if t.ndim != 1 or t.size < 2 or not np.all(np.isfinite(t)):
-        raise ValueError("times must be a 1-d array of at least 2 finite numbers")
-    bad = np.flatnonzero(np.diff(t) <= 0)
-    if bad.size:
-        raise ValueError(
-            f"times must be strictly increasing: sample {bad[0] + 1} at {t[bad[0] + 1]!r} s follows {t[bad[0]]!r} s"
-        )
+    if t.ndim != 1 or not np.all(np.isfinite(t)):
+        raise ValueError("times must be a 1-d array of finite numbers")
     p = np.array(poses, dtype=float)
     if p.shape != (t.size, 6) or not np.all(np.isfinite(p)):
         raise ValueError(f"poses must be finite with shape ({t.size}, 6), got {np.shape(poses)}")
+    step = np.diff(t)
+    back = np.flatnonzero(step < 0)
+    if back.size:
+        i = back[0] + 1
+        raise ValueError(
+            f"times must not decrease: sample {i} at {float(t[i])} s follows {float(t[i - 1])} s"
+        )
+    same = step == 0
+    jump = np.flatnonzero(same & np.any(p[1:] != p[:-1], axis=1))
+    if jump.size:
+        i = jump[0] + 1
+        raise ValueError(
+            f"samples {i - 1} and {i} hold different poses at the same time {float(t[i])} s"
+        )
+    keep = np.concatenate([[True], ~same])
+    t, p = t[keep], p[keep]
+    if t.size < 2:
+        raise ValueError("a recorded trajectory needs at least 2 distinct times")
     p[:, 3:] = np.unwrap(p[:, 3:], axis=0)
     spline = CubicSpline(t, p, axis=0)
     if samples is not None:

@@ -181,3 +181,62 @@ def test_help_documents_the_spec_language(capsys):
         "file:PATH",
     ):
         assert word in out
+
+
+def _write_recording(path, design, traj):
+    from hybridpm import inverse_kinematics
+    from hybridpm.ikd import sample_rows, write_ikd
+
+    write_ikd(
+        path, design, sample_rows(traj.times, traj.poses, inverse_kinematics(design, traj.poses))
+    )
+
+
+def test_a_recorded_file_gives_the_efforts_of_the_motion_it_samples(capsys, tmp_path):
+    from hybridpm import Design
+    from hybridpm.trajectory import quintic
+
+    design = Design(1000.0, 1500.0, 2000.0)
+    goal = design.reset_pose + np.array([150.0, -100.0, 200.0, 0.1, -0.05, 0.2])
+    path = tmp_path / "move.ikd"
+    _write_recording(path, design, quintic(design.reset_pose, goal, 2.0, 801))
+    args = ["--mass", "120", "--payload", "30", "--json"]
+    code, out, _ = _run(capsys, *args, "--trajectory", f"file:{path}")
+    assert code == 0
+    recorded = json.loads(out)
+    spec = "quintic:150,-100,2200,{},{},{}:2".format(*np.degrees(goal[3:]))
+    exact = json.loads(_run(capsys, *args, "--trajectory", spec)[1])
+    assert recorded["samples"] == 801 and recorded["warnings"] == []
+    # The spline through the samples differentiates the recorded motion closely.
+    np.testing.assert_allclose(recorded["peak_force_N"], exact["peak_force_N"], rtol=1e-4)
+    np.testing.assert_allclose(recorded["peak_torque_Nm"], exact["peak_torque_Nm"], rtol=1e-3)
+    np.testing.assert_allclose(
+        recorded["peak_piston_speed_m_s"], exact["peak_piston_speed_m_s"], rtol=1e-4
+    )
+    # The same file read with metres as the design unit: its millimetres are converted.
+    metres = ["--inner-radius", "1", "--outer-radius", "1.5", "--stroke", "2", "--length-unit", "m"]
+    code = main(["dynamics", *metres, *args, "--trajectory", f"file:{path}"])
+    in_metres = json.loads(capsys.readouterr().out)
+    assert code == 0 and in_metres["warnings"] == []
+    np.testing.assert_allclose(in_metres["peak_force_N"], recorded["peak_force_N"], rtol=1e-10)
+
+
+def test_a_recording_of_another_design_is_warned_about(capsys, tmp_path):
+    from hybridpm import Design
+    from hybridpm.trajectory import sine
+
+    design = Design(1000.0, 1600.0, 2000.0)
+    path = tmp_path / "other.ikd"
+    _write_recording(path, design, sine(design.reset_pose, "z", 50.0, 1.0, 1.0, 101))
+    code, out, _ = _run(capsys, "--mass", "100", "--trajectory", f"file:{path}")
+    assert code == 0 and "warning:" in out and "1600" in out
+
+
+def test_bad_recordings_give_one_line_and_exit_2(capsys, tmp_path):
+    missing = tmp_path / "missing.ikd"
+    code, _, err = _run(capsys, "--mass", "100", "--trajectory", f"file:{missing}")
+    assert code == 2 and err.count("\n") == 1 and "cannot read" in err
+    broken = tmp_path / "broken.ikd"
+    broken.write_text("# hybridpm ikd 1\nnot numbers\n")
+    code, _, err = _run(capsys, "--mass", "100", "--trajectory", f"file:{broken}")
+    assert code == 2 and err.count("\n") == 1 and "broken.ikd: line" in err

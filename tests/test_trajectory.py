@@ -126,6 +126,15 @@ def test_from_samples_is_exact_for_cubic_motion_and_resamples():
     np.testing.assert_allclose(resampled.poses, expect, atol=1e-10)
 
 
+def test_from_samples_drops_a_repeated_sample():
+    t = np.array([0.0, 0.5, 0.5, 1.0, 1.5])
+    poses = np.tile(DEFAULT.reset_pose, (5, 1))
+    poses[:, 0] = [0.0, 10.0, 10.0, 20.0, 30.0]
+    traj = from_samples(t, poses)
+    np.testing.assert_allclose(traj.times, [0.0, 0.5, 1.0, 1.5])
+    np.testing.assert_allclose(traj.pose_rates[:, 0], 20.0)
+
+
 def test_from_samples_unwraps_angles_across_pi():
     t = np.linspace(0, 1, 50)
     yaw = 3.0 + 0.5 * t  # crosses pi
@@ -138,8 +147,16 @@ def test_from_samples_unwraps_angles_across_pi():
 
 def test_bad_input_is_rejected_with_a_clear_message():
     home = DEFAULT.reset_pose
-    with pytest.raises(ValueError, match="strictly increasing: sample 2"):
-        from_samples([0.0, 1.0, 1.0], np.tile(home, (3, 1)))
+    with pytest.raises(
+        ValueError, match="times must not decrease: sample 2 at 0.5 s follows 1.0 s"
+    ):
+        from_samples([0.0, 1.0, 0.5], np.tile(home, (3, 1)))
+    with pytest.raises(
+        ValueError, match="samples 1 and 2 hold different poses at the same time 1.0 s"
+    ):
+        from_samples([0.0, 1.0, 1.0], np.stack([home, home, home + 1]))
+    with pytest.raises(ValueError, match="at least 2 distinct times"):
+        from_samples([1.0, 1.0], np.stack([home, home]))
     with pytest.raises(ValueError, match="poses must be finite with shape"):
         from_samples([0.0, 1.0], np.zeros((2, 5)))
     with pytest.raises(ValueError, match="duration must be positive"):
