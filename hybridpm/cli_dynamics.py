@@ -24,6 +24,8 @@ angle and piston length; speeds are rad/s and m/s.  Exit code 1 when a --max-* l
 exceeded, 2 on bad input."""
 
 _DEFAULT_SAMPLES = 501
+#: Inverse condition number of the homogeneous Jacobian below which the output warns.
+_NEAR_SINGULAR = 1e-3
 
 
 def register(sub) -> None:
@@ -213,6 +215,7 @@ def _run_dynamics(args) -> int:
     from .cli import UsageError, design_from, emit
     from .design import ACTUATOR_NAMES
     from .dynamics import inverse_dynamics
+    from .jacobian import conditioning
     from .kinematics import reachability
     from .massprops import MassProperties
     from .units import length_scale
@@ -238,6 +241,8 @@ def _run_dynamics(args) -> int:
     exceeded = check_actuators(result, limits)
     reach = reachability(design, traj.poses)
     bad = np.flatnonzero(~reach.ok)
+    inverse_condition = np.atleast_1d(conditioning(design, traj.poses)[0])
+    worst = int(np.argmin(inverse_condition))
 
     peaks, speeds = result.peak_efforts, result.peak_rates
     t_eff = result.times[np.argmax(np.abs(result.efforts), axis=0)]
@@ -272,6 +277,12 @@ def _run_dynamics(args) -> int:
         lines.append(
             f"warning: {bad.size} samples outside the limits, first at t = {traj.times[first]:.6g} s: "
             + "; ".join(reach.reasons(first))
+        )
+    payload["min_inverse_condition"] = float(inverse_condition[worst])
+    if inverse_condition[worst] < _NEAR_SINGULAR:
+        lines.append(
+            f"warning: near a singularity at t = {traj.times[worst]:.6g} s (inverse condition "
+            f"number {inverse_condition[worst]:.3g}): efforts grow without bound there"
         )
     lines += notes + [f"limit exceeded: {e}" for e in exceeded]
     if args.csv:

@@ -111,6 +111,11 @@ class _Motion:
         self.addot = acc + cross(alpha, arm) + cross(w, cross(w, arm))
 
 
+def _require(massprops) -> None:
+    if not isinstance(massprops, MassProperties):
+        raise ValueError(f"massprops must be MassProperties, got {type(massprops).__name__}")
+
+
 def _rows(name: str, value, n: int) -> np.ndarray:
     if value is None:
         return np.zeros((n, 6))
@@ -449,6 +454,7 @@ def lagrange_euler(
 
     ``poses``, ``twists``, ``twist_rates`` (N, 6) as for :func:`actuator_motion`.
     """
+    _require(massprops)
     return _Lagrangian(
         _Motion(design, poses, twists, twist_rates, length_unit), massprops
     ).efforts()[0]
@@ -463,6 +469,7 @@ def newton_euler(
     length_unit=DEFAULT_LENGTH_UNIT,
 ) -> np.ndarray:
     """Efforts (N, 6) by Newton-Euler of the platform and the leg bodies, mapped by J^T."""
+    _require(massprops)
     return _newton_euler(_Motion(design, poses, twists, twist_rates, length_unit), massprops)[0]
 
 
@@ -473,6 +480,7 @@ def mass_matrix(
 
     Kinetic energy T = qdot^T M qdot / 2 for actuator rates qdot (rad/s, m/s).
     """
+    _require(massprops)
     arr, single = as_batch(poses, 6)
     M = _Lagrangian(_Motion(design, arr, length_unit=length_unit), massprops).matrix()
     return M[0] if single else M
@@ -482,6 +490,7 @@ def kinetic_energy(
     design: Design, massprops: MassProperties, poses, twists, length_unit=DEFAULT_LENGTH_UNIT
 ) -> np.ndarray:
     """Kinetic energy (J) of every moving part, (N,), from the body velocities directly."""
+    _require(massprops)
     motion = _Motion(design, poses, twists, length_unit=length_unit)
     mass, c, inertia = _moving_body(motion, massprops)
     v, w = motion.twists[:, :3], motion.twists[:, 3:]
@@ -522,8 +531,7 @@ def inverse_dynamics(
     method : str
         ``"newton-euler"`` (default, faster) or ``"lagrange"``; both agree to rounding.
     """
-    if not isinstance(massprops, MassProperties):
-        raise ValueError(f"massprops must be MassProperties, got {type(massprops).__name__}")
+    _require(massprops)
     if not isinstance(trajectory, Trajectory):
         raise ValueError(f"trajectory must be a Trajectory, got {type(trajectory).__name__}")
     if method not in METHODS:

@@ -240,3 +240,16 @@ def test_bad_recordings_give_one_line_and_exit_2(capsys, tmp_path):
     broken.write_text("# hybridpm ikd 1\nnot numbers\n")
     code, _, err = _run(capsys, "--mass", "100", "--trajectory", f"file:{broken}")
     assert code == 2 and err.count("\n") == 1 and "broken.ikd: line" in err
+
+
+def test_a_motion_through_a_near_singular_pose_is_warned_about(capsys):
+    # Yawing the home pose by about -117 degrees brings J_x close to singular.
+    args = ["--mass", "100", "--trajectory", "sine:yaw:-130:0.25:1"]
+    data = json.loads(_run(capsys, *args, "--json")[1])
+    assert data["min_inverse_condition"] < 1e-3
+    text = _run(capsys, *args)[1]
+    assert "warning: near a singularity" in text
+    calm = json.loads(
+        _run(capsys, "--mass", "100", "--trajectory", "sine:yaw:20:0.5:1", "--json")[1]
+    )
+    assert calm["min_inverse_condition"] > 1e-2
