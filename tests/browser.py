@@ -1,0 +1,84 @@
+"""Helpers for the browser tests: the app in-process and headless Chromium via Playwright."""
+
+from __future__ import annotations
+
+import re
+import time
+from collections.abc import Callable
+
+CHROMIUM = "/usr/bin/chromium"
+CHROMIUM_ARGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--enable-unsafe-swiftshader",
+]
+# Console noise of headless software rendering, not errors of the app.
+HARMLESS_CONSOLE = ("WebGL", "GPU stall", "swiftshader", "Automatic fallback to software")
+
+
+def wait_for(
+    predicate: Callable[[], object],
+    timeout: float = 20.0,
+    interval: float = 0.05,
+    what: str = "condition",
+):
+    """Poll ``predicate`` until it is truthy; return its value or fail after ``timeout`` s."""
+    deadline = time.monotonic() + timeout
+    while True:
+        value = predicate()
+        if value:
+            return value
+        if time.monotonic() > deadline:
+            raise AssertionError(f"timed out after {timeout} s waiting for {what}")
+        time.sleep(interval)
+
+
+def open_page(context, app, errors: list[str] | None = None):
+    """Open the app in a new page; return (page, its session) once both are ready."""
+    before = set(app.sessions)
+    page = context.new_page()
+    if errors is not None:
+        page.on(
+            "console",
+            lambda m: (
+                errors.append(m.text)
+                if m.type == "error" and not any(h in m.text for h in HARMLESS_CONSOLE)
+                else None
+            ),
+        )
+        page.on("pageerror", lambda exc: errors.append(str(exc)))
+    page.goto(app.url)
+    page.wait_for_function("() => !document.body.innerText.includes('Connecting')", timeout=30000)
+    new = wait_for(lambda: set(app.sessions) - before, what="the session of the new page")
+    return page, app.sessions[max(new)]
+
+
+def number_box(page, label: str):
+    """The visible number box of the GUI row labelled exactly ``label``."""
+    row = page.locator("label", has_text=re.compile(f"^{re.escape(label)}$"))
+    container = row.first.locator("xpath=ancestor::div[contains(@class, 'Flex-root')][1]")
+    return container.locator("input:not([type=hidden])").first
+
+
+def slider_thumb(page, label: str):
+    """The slider thumb of the GUI row labelled exactly ``label``."""
+    row = page.locator("label", has_text=re.compile(f"^{re.escape(label)}$"))
+    container = row.first.locator("xpath=ancestor::div[contains(@class, 'Flex-root')][1]")
+    return container.locator("[role=slider]").first
+
+
+def set_number(page, label: str, value: float) -> None:
+    """Type ``value`` into the number box of row ``label`` and press Enter."""
+    box = number_box(page, label)
+    box.fill(str(value))
+    box.press("Enter")
+
+
+def open_tab(page, name: str) -> None:
+    page.get_by_role("tab", name=name).click()
