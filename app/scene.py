@@ -1,4 +1,10 @@
-"""The 3D view of one browser tab: base, U-joints, legs, spherical joints and platform."""
+"""The 3D view of one browser tab: base, U-joints, legs, spherical joints and platform.
+
+Each leg is a frame at its U-joint centre whose +z runs along the leg; its parts are
+children placed along that axis.  A pose change then moves one rotation, one rod length
+and one ball per leg: viser compares every assigned value, so fewer assignments are
+what keeps a redraw cheap.
+"""
 
 from __future__ import annotations
 
@@ -6,7 +12,7 @@ import numpy as np
 import viser
 
 from hybridpm import Design, quaternion
-from hybridpm.design import ACTUATOR_NAMES, MOTOR_LEGS, PISTON_LEGS
+from hybridpm.design import ACTUATOR_LEGS, ACTUATOR_NAMES, MOTOR_LEGS
 from hybridpm.pose import platform_anchors
 
 from . import meshes
@@ -22,6 +28,54 @@ JOINT_COLOR = (90, 90, 96)
 BAD_COLOR = (220, 38, 38)
 
 
+class _Leg:
+    """Scene nodes of one leg: a frame along the leg, its body, its moving rod, its ball."""
+
+    def __init__(self, scene: viser.SceneApi, v: int, label: str):
+        motor = v in MOTOR_LEGS
+        rod, ball = meshes.unit_rod(), meshes.ball()
+        name = f"/legs/leg{v + 1}"
+        self.frame = scene.add_frame(name, show_axes=False)
+        # Motor legs: a sleeve and the sliding leg; pistons: a housing and the rod.
+        self.body_color = SLEEVE_COLOR if motor else HOUSING_COLOR
+        self.rod_color = MOTOR_COLOR if motor else ROD_COLOR
+        self.body = scene.add_mesh_simple(
+            f"{name}/body", rod.vertices, rod.faces, color=self.body_color
+        )
+        self.rod = scene.add_mesh_simple(
+            f"{name}/rod", rod.vertices, rod.faces, color=self.rod_color
+        )
+        self.ball = scene.add_mesh_simple(
+            f"{name}/ball", ball.vertices, ball.faces, color=BALL_COLOR
+        )
+        self.label = scene.add_label(f"{name}/label", label)
+        self.motor = motor
+        self.bad = False
+
+    def configure(self, design: Design, base_point: np.ndarray) -> None:
+        s = meshes.sizes(design)
+        closed = design.piston_range[0]
+        self.frame.position = base_point
+        self.body.scale = (s["housing"] * (0.8 if self.motor else 1.0),) * 2 + (0.45 * closed,)
+        self.rod_radius = s["rod"] if self.motor else s["piston_rod"]
+        # A motor leg's sliding part starts at the U-joint; a piston rod starts inside
+        # its housing and always ends at the spherical joint.
+        self.rod_start = 0.0 if self.motor else 0.4 * closed
+        self.rod.position = (0.0, 0.0, self.rod_start)
+        self.ball.scale = s["ball"]
+        self.label.position = (0.0, 0.0, 0.3 * closed)
+
+    def place(self, wxyz: np.ndarray, length: float, bad: bool) -> None:
+        self.frame.wxyz = wxyz
+        self.rod.scale = (self.rod_radius, self.rod_radius, max(length - self.rod_start, 1e-6))
+        self.ball.position = (0.0, 0.0, length)
+        if bad != self.bad:
+            self.bad = bad
+            self.body.color = BAD_COLOR if bad else self.body_color
+            self.rod.color = BAD_COLOR if bad else self.rod_color
+            self.ball.color = BAD_COLOR if bad else BALL_COLOR
+
+
 class MechanismView:
     """Scene nodes of the mechanism for one client, redrawn by :meth:`update`."""
 
@@ -29,28 +83,11 @@ class MechanismView:
         self.scene = scene
         self.design: Design | None = None
         scene.set_up_direction("+z")
-        rod, ball = meshes.unit_rod(), meshes.ball()
-        self._sleeves = [
-            self._unit(f"/legs/leg{v + 1}/sleeve", rod, SLEEVE_COLOR) for v in MOTOR_LEGS
-        ]
-        self._rods = [self._unit(f"/legs/leg{v + 1}/rod", rod, MOTOR_COLOR) for v in MOTOR_LEGS]
-        self._housings = [
-            self._unit(f"/legs/leg{v + 1}/housing", rod, HOUSING_COLOR) for v in PISTON_LEGS
-        ]
-        self._piston_rods = [
-            self._unit(f"/legs/leg{v + 1}/rod", rod, ROD_COLOR) for v in PISTON_LEGS
-        ]
-        self._balls = [self._unit(f"/joints/sphere{v + 1}", ball, BALL_COLOR) for v in range(6)]
+        names = dict(zip(ACTUATOR_LEGS.tolist(), ACTUATOR_NAMES, strict=True))
+        self.legs = [_Leg(scene, v, names[v]) for v in range(6)]
         self.platform = scene.add_frame("/platform", axes_length=1.0, axes_radius=1.0)
-        self._labels = [
-            scene.add_label(f"/labels/{name.replace(' ', '_').lower()}", name)
-            for name in ACTUATOR_NAMES
-        ]
         self.base_frame = scene.add_frame("/base_frame", axes_length=1.0, axes_radius=1.0)
         self.set_design(design)
-
-    def _unit(self, name: str, mesh, color) -> viser.MeshHandle:
-        return self.scene.add_mesh_simple(name, mesh.vertices, mesh.faces, color=color)
 
     def set_design(self, design: Design) -> None:
         """Rebuild the parts whose shape depends on the construction parameters."""
@@ -79,8 +116,8 @@ class MechanismView:
         for frame in (self.platform, self.base_frame):
             frame.axes_length = axes
             frame.axes_radius = 0.02 * axes
-        for ball in self._balls:
-            ball.scale = s["ball"]
+        for leg, point in zip(self.legs, design.base_points, strict=True):
+            leg.configure(design, point)
 
     def update(self, pose: np.ndarray, bad_legs: np.ndarray) -> None:
         """Place every moving part for ``pose`` (radians) and colour out-of-limit legs red.
@@ -88,50 +125,10 @@ class MechanismView:
         ``bad_legs`` (6,) flags the legs whose actuator or joints are outside their limits.
         """
         design = self.design
-        s = meshes.sizes(design)
-        anchors = platform_anchors(design.platform_points, pose)
-        legs = anchors - design.base_points
+        legs = platform_anchors(design.platform_points, pose) - design.base_points
         lengths = np.linalg.norm(legs, axis=1)
-        units = legs / np.maximum(lengths, 1e-9)[:, None]
-        wxyz = meshes.quaternions_z_to(units)
-        closed = design.piston_range[0]
-        for k, v in enumerate(MOTOR_LEGS):
-            bad = bool(bad_legs[v])
-            self._place(
-                self._sleeves[k],
-                design.base_points[v],
-                wxyz[v],
-                s["housing"] * 0.8,
-                min(0.45 * closed, lengths[v]),
-            )
-            self._place(self._rods[k], design.base_points[v], wxyz[v], s["rod"], lengths[v])
-            self._sleeves[k].color = BAD_COLOR if bad else SLEEVE_COLOR
-            self._rods[k].color = BAD_COLOR if bad else MOTOR_COLOR
-        for k, v in enumerate(PISTON_LEGS):
-            bad = bool(bad_legs[v])
-            housing = min(0.5 * closed, lengths[v])
-            self._place(self._housings[k], design.base_points[v], wxyz[v], s["housing"], housing)
-            # The rod slides out of the housing: it always ends at the spherical joint.
-            rod_length = max(lengths[v] - 0.45 * closed, 0.05 * closed)
-            self._place(
-                self._piston_rods[k],
-                anchors[v] - rod_length * units[v],
-                wxyz[v],
-                s["piston_rod"],
-                rod_length,
-            )
-            self._housings[k].color = BAD_COLOR if bad else HOUSING_COLOR
-            self._piston_rods[k].color = BAD_COLOR if bad else ROD_COLOR
-        for v, ball in enumerate(self._balls):
-            ball.position = anchors[v]
-            ball.color = BAD_COLOR if bad_legs[v] else BALL_COLOR
+        wxyz = meshes.quaternions_z_to(legs / np.maximum(lengths, 1e-9)[:, None])
+        for v, leg in enumerate(self.legs):
+            leg.place(wxyz[v], float(lengths[v]), bool(bad_legs[v]))
         self.platform.position = pose[:3]
         self.platform.wxyz = quaternion(pose)
-        for label, v in zip(self._labels, np.concatenate([MOTOR_LEGS, PISTON_LEGS]), strict=True):
-            label.position = design.base_points[v] + 0.55 * legs[v]
-
-    @staticmethod
-    def _place(handle, start, wxyz, radius: float, length: float) -> None:
-        handle.position = start
-        handle.wxyz = wxyz
-        handle.scale = (radius, radius, max(length, 1e-6))

@@ -188,8 +188,13 @@ def conditioning(design: Design, poses) -> tuple[np.ndarray, np.ndarray]:
     """Inverse condition number (in [0, 1], 0 when singular) and smallest singular value.
 
     Both of the homogeneous Jacobian :func:`homogeneous_jacobian`; scalars or (N,).
+    A pose where the Jacobian is not finite (a leg of zero length, a motor leg on its
+    radial axis) counts as singular: both values are 0 there.
     """
-    sv = np.linalg.svd(homogeneous_jacobian(design, poses), compute_uv=False)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        h = homogeneous_jacobian(design, poses)
+    finite = np.all(np.isfinite(h), axis=(-2, -1))
+    sv = np.linalg.svd(np.where(finite[..., None, None], h, 0.0), compute_uv=False)
     with np.errstate(invalid="ignore", divide="ignore"):
         inv_cond = np.nan_to_num(sv[..., -1] / sv[..., 0])
     return inv_cond, sv[..., -1]

@@ -20,6 +20,7 @@ from browser import (
     slider_thumb,
     wait_for,
 )
+from viser.transforms import SO3
 
 from app.server import HybridApp
 from hybridpm import Design, inverse_kinematics
@@ -64,9 +65,9 @@ def test_page_loads_without_errors_and_draws_the_mechanism(app, browser):
         "/base",
         "/ujoints",
         "/legs/leg1/rod",
-        "/legs/leg2/housing",
+        "/legs/leg2/body",
         "/legs/leg2/rod",
-        "/joints/sphere6",
+        "/legs/leg6/ball",
     ]
     wait_for(
         lambda: page.evaluate(
@@ -111,11 +112,16 @@ def test_slider_values_drive_the_readouts_and_the_scene(app, browser):
     np.testing.assert_allclose([h.value for h in session.readouts], np.round(shown, 2))
     A = platform_anchors(d.platform_points, pose)
     np.testing.assert_allclose(session.view.platform.position, pose[:3])
-    np.testing.assert_allclose(session.view._balls[3].position, A[3], atol=1e-9)
-    # A piston rod ends at its spherical joint and lies along its leg.
-    rod = session.view._piston_rods[0]
-    u = (A[1] - d.base_points[1]) / np.linalg.norm(A[1] - d.base_points[1])
-    np.testing.assert_allclose(np.asarray(rod.position) + rod.scale[2] * u, A[1], atol=1e-6)
+    for v, leg in enumerate(session.view.legs):
+        # Each leg frame sits at its U-joint with +z along the leg; the ball ends it at A_v
+        # and the rod, whatever it starts, ends there too.
+        turn = SO3(np.asarray(leg.frame.wxyz))
+        np.testing.assert_allclose(leg.frame.position, d.base_points[v])
+        np.testing.assert_allclose(
+            leg.frame.position + turn.apply(np.asarray(leg.ball.position)), A[v], atol=1e-6
+        )
+        rod_end = np.asarray(leg.rod.position) + [0, 0, leg.rod.scale[2]]
+        np.testing.assert_allclose(leg.frame.position + turn.apply(rod_end), A[v], atol=1e-6)
     # The browser shows the same numbers.
     wait_for(
         lambda: abs(readout(page, "Piston 1 (mm)") - round(act[3], 2)) < 1e-9,
@@ -123,7 +129,8 @@ def test_slider_values_drive_the_readouts_and_the_scene(app, browser):
     )
     # Out of limits: a leg turns red and the status names the limit.
     session.pose_sliders[2].value = 3500.0
-    assert session.view._housings[0].color == (220, 38, 38)
+    assert session.view.legs[1].body.color == (220, 38, 38)
+    assert session.view.legs[0].body.color != (220, 38, 38) or "Leg 1" in session.status.content
     assert "Piston 1" in session.status.content and "above the maximum" in session.status.content
     page.close()
 

@@ -27,7 +27,9 @@ from hybridpm.pose import euler_rate_matrix, platform_anchors
 
 def _residual(design, pose, act):
     state = LegState(design, np.atleast_2d(pose))
-    return constraint_residuals(state, motor_normals(np.atleast_2d(act)[:, :3]), np.atleast_2d(act)[:, 3:])[0]
+    return constraint_residuals(
+        state, motor_normals(np.atleast_2d(act)[:, :3]), np.atleast_2d(act)[:, 3:]
+    )[0]
 
 
 def _central(fun, x, h):
@@ -53,7 +55,9 @@ def test_jx_and_jq_match_central_differences_of_the_constraints(pose):
     analytic[:, 3:] = jx[:, 3:] @ euler_rate_matrix(pose)
     np.testing.assert_allclose(numeric, analytic, atol=1e-6)
     # J_q = -d f / d q, diagonal.
-    numeric_q = _central(lambda q: _residual(DEFAULT, pose, q), act, np.array([1e-7] * 3 + [1e-3] * 3))
+    numeric_q = _central(
+        lambda q: _residual(DEFAULT, pose, q), act, np.array([1e-7] * 3 + [1e-3] * 3)
+    )
     np.testing.assert_allclose(-numeric_q, np.diag(jq), atol=1e-6)
 
 
@@ -62,7 +66,9 @@ def test_jx_and_jq_match_central_differences_of_the_constraints(pose):
 def test_inverse_jacobian_is_the_derivative_of_the_closed_form_ik(pose):
     rate = np.array([0.3, -0.2, 0.5, 0.7, -0.4, 0.9])
     h = 1e-4
-    numeric = (inverse_kinematics(DEFAULT, pose + h * rate) - inverse_kinematics(DEFAULT, pose - h * rate)) / (2 * h)
+    numeric = (
+        inverse_kinematics(DEFAULT, pose + h * rate) - inverse_kinematics(DEFAULT, pose - h * rate)
+    ) / (2 * h)
     twist = twist_from_pose_rate(pose, rate)
     # Central differences err by O(h^2) relative to the largest rate.
     tol = 1e-8 * np.abs(numeric).max()
@@ -80,8 +86,12 @@ def test_forward_jacobian_is_the_derivative_of_the_newton_fk():
             minus = forward_kinematics(design, q - h * qdot, pose).pose
             numeric_rate = (plus - minus) / (2 * h)
             twist = forward_velocity(design, pose, qdot)
-            np.testing.assert_allclose(pose_rate_from_twist(pose, twist), numeric_rate, rtol=1e-5, atol=1e-8)
-            np.testing.assert_allclose(forward_jacobian(design, pose) @ qdot, twist, rtol=1e-12, atol=1e-12)
+            np.testing.assert_allclose(
+                pose_rate_from_twist(pose, twist), numeric_rate, rtol=1e-5, atol=1e-8
+            )
+            np.testing.assert_allclose(
+                forward_jacobian(design, pose) @ qdot, twist, rtol=1e-12, atol=1e-12
+            )
 
 
 def test_velocity_round_trips_in_batches():
@@ -145,3 +155,11 @@ def test_batched_classes_and_conditioning():
     inv_cond, smin = conditioning(DEFAULT, poses)
     assert 0 < inv_cond[0] <= 1 and inv_cond[1] < 1e-9
     assert smin[0] > 0
+
+
+def test_degenerate_poses_count_as_singular():
+    # Zero-length legs (platform in the base) and a motor leg on its radial axis.
+    poses = np.array([[0.0, 0, 0, 0, 0, 0], [0.0, 400.0, 500.0, np.radians(-30.0), 0, 0]])
+    inv_cond, smin = conditioning(DEFAULT, poses)
+    assert inv_cond.tolist() == [0.0, 0.0] or (inv_cond[0] == 0.0 and inv_cond[1] < 1e-9)
+    assert smin[0] == 0.0
