@@ -5,4 +5,6 @@ They are built in this order between the File and Help tabs.
 
 from __future__ import annotations
 
-EXTRA_PANELS: list = []
+from . import panel_dynamics, panel_synthesis
+
+EXTRA_PANELS: list = [panel_dynamics.build, panel_synthesis.build]
