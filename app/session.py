@@ -77,10 +77,9 @@ class Session:
         gui = self.client.gui
         gui.configure_theme(control_width="large", dark_mode=False)
         with gui.add_folder("Input parameters"):
+            # Read-only text keeps the two decimals that a number box would drop.
             self.readouts = [
-                gui.add_number(
-                    name + (" (deg)" if i < 3 else " (mm)"), 0.0, step=0.01, disabled=True
-                )
+                gui.add_text(name, "", disabled=True, hint="degrees" if i < 3 else "mm")
                 for i, name in enumerate(ACTUATOR_NAMES)
             ]
             self.status = gui.add_markdown("")
@@ -236,8 +235,10 @@ class Session:
                     self.pose_sliders, self._pose_display(self.pose), strict=True
                 ):
                     slider.value = min(max(value, slider.min), slider.max)
-            for handle, value in zip(self.readouts, shown, strict=True):
-                handle.value = round(float(value), 2)
+            for handle, value, unit in zip(
+                self.readouts, shown, ["deg"] * 3 + ["mm"] * 3, strict=True
+            ):
+                handle.value = f"{value:.2f} {unit}"
             reasons = self.reach.reasons(0)
             self.status.content = (
                 "**Reachable**: every actuator and joint within its limits"

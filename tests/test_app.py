@@ -53,7 +53,8 @@ def browser(tmp_path_factory):
 
 
 def readout(page, label: str) -> float:
-    return float(number_box(page, label).input_value())
+    """The number shown by a read-only actuator readout ("97.04 deg", "2177.32 mm")."""
+    return float(number_box(page, label).input_value().split()[0])
 
 
 def test_page_loads_without_errors_and_draws_the_mechanism(app, browser):
@@ -93,7 +94,7 @@ def test_page_loads_without_errors_and_draws_the_mechanism(app, browser):
         & (pixels[..., 1] > pixels[..., 0] + 20)
     )
     assert blue.sum() > 200 and green.sum() > 200
-    assert readout(page, "Motor 1 (deg)") == 90.0 and readout(page, "Piston 3 (mm)") == 2000.0
+    assert readout(page, "Motor 1") == 90.0 and readout(page, "Piston 3") == 2000.0
     assert "Reachable" in page.locator("body").inner_text()
     assert errors == []
     page.close()
@@ -109,7 +110,7 @@ def test_slider_values_drive_the_readouts_and_the_scene(app, browser):
     act = inverse_kinematics(d, pose)
     np.testing.assert_allclose(session.pose, pose)
     shown = np.concatenate([np.degrees(act[:3]), act[3:]])
-    np.testing.assert_allclose([h.value for h in session.readouts], np.round(shown, 2))
+    assert [h.value.split()[0] for h in session.readouts] == [f"{v:.2f}" for v in shown]
     A = platform_anchors(d.platform_points, pose)
     np.testing.assert_allclose(session.view.platform.position, pose[:3])
     for v, leg in enumerate(session.view.legs):
@@ -124,7 +125,7 @@ def test_slider_values_drive_the_readouts_and_the_scene(app, browser):
         np.testing.assert_allclose(leg.frame.position + turn.apply(rod_end), A[v], atol=1e-6)
     # The browser shows the same numbers.
     wait_for(
-        lambda: abs(readout(page, "Piston 1 (mm)") - round(act[3], 2)) < 1e-9,
+        lambda: abs(readout(page, "Piston 1") - round(act[3], 2)) < 1e-9,
         what="the piston readout",
     )
     # Out of limits: a leg turns red and the status names the limit.
@@ -137,7 +138,7 @@ def test_slider_values_drive_the_readouts_and_the_scene(app, browser):
 
 def test_moving_the_x_slider_in_the_browser_changes_the_pistons(app, browser):
     page, session = open_page(browser, app)
-    before = [readout(page, f"Piston {k} (mm)") for k in (1, 2, 3)]
+    before = [readout(page, f"Piston {k}") for k in (1, 2, 3)]
     # Drag the thumb of the x slider to the right, as a user would.
     box = slider_thumb(page, "x").bounding_box()
     cx, cy = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
@@ -148,10 +149,10 @@ def test_moving_the_x_slider_in_the_browser_changes_the_pistons(app, browser):
     page.mouse.up()
     wait_for(lambda: session.pose[0] > 100.0, what="x to move")
     wait_for(
-        lambda: [readout(page, f"Piston {k} (mm)") for k in (1, 2, 3)] != before,
+        lambda: [readout(page, f"Piston {k}") for k in (1, 2, 3)] != before,
         what="new piston readouts",
     )
-    after = [readout(page, f"Piston {k} (mm)") for k in (1, 2, 3)]
+    after = [readout(page, f"Piston {k}") for k in (1, 2, 3)]
     expected = inverse_kinematics(session.design, session.pose)[3:]
     np.testing.assert_allclose(after, np.round(expected, 2))
     # Typing into the number box works as well.
@@ -192,8 +193,8 @@ def test_two_pages_are_independent_and_closing_frees_a_session(app, browser):
     a.pose_sliders[0].value = 400.0
     a.construction["stroke"].value = 1500.0
     assert b.pose[0] == 0.0 and b.design.stroke == 2000.0
-    wait_for(lambda: readout(page_a, "Piston 1 (mm)") != 2000.0, what="page A to update")
-    assert readout(page_b, "Piston 1 (mm)") == 2000.0
+    wait_for(lambda: readout(page_a, "Piston 1") != 2000.0, what="page A to update")
+    assert readout(page_b, "Piston 1") == 2000.0
     key = next(k for k, s in app.sessions.items() if s is a)
     page_a.close()
     wait_for(lambda: key not in app.sessions, what="the closed tab's session to go")
