@@ -35,7 +35,7 @@ def main() -> None:
             session.say("Pose set to (180, -120, 1900) mm, (8, -6, 25) deg")
             assert math.isclose(session.pose[0], 180.0)
             close = page.locator("button.mantine-Notification-closeButton")
-            for i in range(close.count()):
+            for _ in range(close.count()):
                 close.nth(0).click()
             page.wait_for_timeout(2500)
             page.screenshot(path=str(ROOT / "assets" / "screenshot.png"))
