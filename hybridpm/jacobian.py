@@ -28,6 +28,7 @@ import numpy as np
 
 from .design import ACTUATOR_LEGS, BRANCH_ANGLES, MOTOR_LEGS, Design
 from .pose import _rotation, as_batch, euler_rate_matrix
+from .vec3 import cross
 
 #: Relative tolerance on singular values below which a Jacobian counts as singular.
 SINGULARITY_TOL = 1e-6
@@ -78,13 +79,6 @@ def constraint_residuals(state: LegState, normals: np.ndarray, pistons: np.ndarr
     """Residuals f (N, 6) of the leg constraints, in length units."""
     motor = np.einsum("nki,nki->nk", state.anchor[:, :3], normals)
     return np.concatenate([motor, state.length[:, 3:] - pistons], axis=1)
-
-
-def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Cross products of (..., 3) arrays (``np.cross`` costs several times more on small ones)."""
-    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
-    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
-    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
 
 
 def _jx_rows(state: LegState, directions: np.ndarray) -> np.ndarray:
