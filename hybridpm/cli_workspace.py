@@ -110,17 +110,19 @@ def _run_workspace(args) -> int:
 
 
 class TextProgress:
-    """A one-line text progress bar: ``label [#####.....] done/total`` on ``stream``."""
+    """A one-line text progress bar ``label [#####.....] done/total`` on ``stream``
+    (default: the current stderr)."""
 
-    def __init__(self, label: str, stream: TextIO = sys.stderr, width: int = 30):
+    def __init__(self, label: str, stream: TextIO | None = None, width: int = 30):
         self.label, self.stream, self.width = label, stream, width
 
     def __call__(self, done: int, total: int) -> None:
+        stream = sys.stderr if self.stream is None else self.stream  # stderr as of now
         filled = self.width * done // max(total, 1)
         bar = "#" * filled + "." * (self.width - filled)
         end = "\n" if done >= total else ""
-        self.stream.write(f"\r{self.label} [{bar}] {done}/{total}{end}")
-        self.stream.flush()
+        stream.write(f"\r{self.label} [{bar}] {done}/{total}{end}")
+        stream.flush()
 
 
 def _run_design_study(args) -> int:

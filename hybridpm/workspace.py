@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import multiprocessing
 import os
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -84,7 +85,7 @@ def search_box(design: Design, orientation=(0.0, 0.0, 0.0), *, stewart: bool = F
         design = stewart_counterpart(design)
     R = rotation_matrix(np.concatenate([np.zeros(3), _orientation(orientation)]))
     centres = design.base_points - design.platform_points @ R.T
-    phi = np.arccos(np.clip(R[2], -1.0, 1.0))  # angle of each base axis to n = R[:, 2]
+    phi = np.arccos(np.clip(R[:, 2], -1.0, 1.0))  # angle of each base axis to n = R[:, 2]
     cone = design.sphere_cone
     lo_cos = np.cos(np.minimum(np.pi, phi + cone))
     hi_cos = np.cos(np.maximum(0.0, phi - cone))
@@ -829,7 +830,10 @@ def design_study(
             if progress:
                 progress(i + 1, len(tasks))
         return rows
-    with ProcessPoolExecutor(max_workers=min(count, len(tasks))) as pool:
+    # Spawned, not forked, workers: a fork would inherit the thread pool of
+    # hybridpm.parallel without its threads, and the first chunked check would hang.
+    context = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(max_workers=min(count, len(tasks)), mp_context=context) as pool:
         futures = {pool.submit(_study_task, task): i for i, task in enumerate(tasks)}
         for done, future in enumerate(as_completed(futures), start=1):
             rows[futures[future]] = future.result()
