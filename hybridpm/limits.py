@@ -98,7 +98,8 @@ def _gap2(d1, d2, r, s, t):
     """|r + s d1 - t d2|^2 from (x, y, z) tuples of broadcastable arrays (r[2] may be 0).
 
     Summing the squared components of the gap vector keeps touching segments at a gap of
-    0 to rounding, unlike the expanded quadratic.
+    0 to rounding, unlike the expanded quadratic (used for legs, whose gaps that matter
+    are far from 0).
     """
     total = 0.0
     for k in range(3):
@@ -147,7 +148,13 @@ def _pair_gaps(design: Design, d: tuple, len2: np.ndarray):
         f = dx[j] * rx
         f += dy[j] * ry
         s, t = _closest(b, c, f, len2[i], len2[j], inv[i], inv[j])
-        yield _gap2((dx[i], dy[i], dz[i]), (dx[j], dy[j], dz[j]), (rx, ry, 0.0), s, t)
+        # The expanded square |r + s d1 - t d2|^2: cheaper than the gap vector, and its
+        # rounding (about 1e-16 of the squared leg length) is far below any leg radius.
+        gap2 = len2[i] * s * s
+        gap2 += len2[j] * t * t
+        gap2 += 2.0 * (s * c - t * f - s * t * b)
+        gap2 += rx * rx + ry * ry
+        yield gap2
 
 
 def leg_clearances(design: Design, poses) -> np.ndarray:
@@ -279,21 +286,25 @@ class _Bounds:
 def _joints_chunk(design: Design, lim: _Bounds, R: np.ndarray, t: np.ndarray) -> np.ndarray:
     """Lean check of every limit but interference for one chunk."""
     dx, dy, dz = _leg_components(design, R, t)
-    len2 = dx * dx + dy * dy + dz * dz
-    ok = np.all((len2 >= lim.len2_lo) & (len2 <= lim.len2_hi), axis=0)
+    len2 = dx * dx
+    len2 += dy * dy
+    len2 += dz * dz
+    ok = ~np.any((len2 < lim.len2_lo) | (len2 > lim.len2_hi), axis=0)
+    # The angle checks only for the poses whose leg lengths fit, often under half.
+    idx = np.flatnonzero(ok)
+    dx, dy, dz, len2 = dx[:, idx], dy[:, idx], dz[:, idx], len2[:, idx]
+    normal = R[:, 2] if R.ndim == 2 else R[idx, :, 2].T[:, None, :]
     length = np.sqrt(len2)
     radial = dx * lim.radial[0] + dy * lim.radial[1]
-    ok &= np.all((radial >= lim.cos_u_lo * length) & (radial <= lim.cos_u_hi * length), axis=0)
-    n = R[..., :, 2]
-    if R.ndim == 2:
-        along = dx * n[0] + dy * n[1] + dz * n[2]
-    else:
-        along = dx * n[None, :, 0] + dy * n[None, :, 1] + dz * n[None, :, 2]
-    ok &= np.all(along >= lim.cos_cone * length, axis=0)
+    bad = radial < lim.cos_u_lo * length
+    bad |= radial > lim.cos_u_hi * length
+    along = dx * normal[0] + dy * normal[1] + dz * normal[2]
+    bad |= along < lim.cos_cone * length
     if not lim.motor_free:
         m = MOTOR_LEGS
         theta = np.arctan2(dz[m], dx[m] * lim.tangent[0] + dy[m] * lim.tangent[1])
-        ok &= np.all((theta >= lim.motor_lo) & (theta <= lim.motor_hi), axis=0)
+        bad[m] |= (theta < lim.motor_lo) | (theta > lim.motor_hi)
+    ok[idx] = ~np.any(bad, axis=0)
     return ok
 
 
