@@ -28,7 +28,9 @@ from .scene import MechanismView
 DEFAULT_DESIGN = Design(1000.0, 1500.0, 2000.0)
 POSE_LABELS = ("x", "y", "z", "roll", "pitch", "yaw")
 DEMO_RATE = 30.0
-DOUBLE_CLICK_SECONDS = 0.5
+# Generous: the server sees the two clicks only after the browser (busy drawing with
+# software WebGL) has passed them on, on a loaded machine over a second apart.
+DOUBLE_CLICK_SECONDS = 1.5
 LOG_LINES_SHOWN = 12
 
 
