@@ -5,6 +5,20 @@ They are built in this order between the File and Help tabs.
 
 from __future__ import annotations
 
-from . import panel_dynamics, panel_synthesis
+from . import (
+    panel_actuators,
+    panel_dynamics,
+    panel_replay,
+    panel_singularity,
+    panel_sweep,
+    panel_synthesis,
+)
 
-EXTRA_PANELS: list = [panel_dynamics.build, panel_synthesis.build]
+EXTRA_PANELS: list = [
+    panel_dynamics.build,
+    panel_synthesis.build,
+    panel_singularity.build,
+    panel_actuators.build,
+    panel_sweep.build,
+    panel_replay.build,
+]

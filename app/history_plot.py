@@ -1,0 +1,97 @@
+"""uPlot charts of the six actuator values: motors (deg) on the left axis, pistons (mm) on the right."""
+
+from __future__ import annotations
+
+import time
+from collections import deque
+
+import numpy as np
+
+from hybridpm.design import ACTUATOR_NAMES
+
+from .throttle import Throttle
+
+#: Line colours of motors 1-3 (blues) and pistons 1-3 (oranges).
+COLORS = ("#1f4e9c", "#3b82f6", "#93c5fd", "#b45309", "#f97316", "#fdba74")
+#: Seconds of history kept by :class:`ActuatorHistory`.
+WINDOW = 20.0
+#: Seconds between two redraws of a chart.
+REDRAW = 0.2
+#: Most points sent to the browser for one chart.
+MAX_POINTS = 1000
+
+
+def display_actuators(actuators) -> np.ndarray:
+    """Actuator vectors (..., 6) in radians and mm as shown: motors in degrees, pistons in mm."""
+    out = np.array(actuators, dtype=float)
+    out[..., :3] = np.degrees(out[..., :3])
+    return out
+
+
+def add_actuator_chart(gui, title: str, x_label: str):
+    """A uPlot chart with one series per actuator and an empty x axis labelled ``x_label``."""
+    series = [{"label": x_label}]
+    for k, name in enumerate(ACTUATOR_NAMES):
+        series.append(
+            {"label": name, "scale": "deg" if k < 3 else "mm", "stroke": COLORS[k], "width": 1.5}
+        )
+    return gui.add_uplot(
+        data=tuple(np.zeros(0) for _ in range(7)),
+        series=tuple(series),
+        title=title,
+        scales={"x": {"time": False}, "deg": {"auto": True}, "mm": {"auto": True}},
+        axes=(
+            {"label": x_label},
+            {"scale": "deg", "label": "motors (deg)"},
+            {"scale": "mm", "label": "pistons (mm)", "side": 1, "grid": {"show": False}},
+        ),
+        aspect=1.6,
+    )
+
+
+def chart_data(x: np.ndarray, values: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Chart data (x, six series) from x (M,) and display values (M, 6), thinned to at most
+    :data:`MAX_POINTS` evenly spread points that keep the last one."""
+    if len(x) > MAX_POINTS:
+        keep = np.unique(np.linspace(0, len(x) - 1, MAX_POINTS).round().astype(int))
+        x, values = x[keep], values[keep]
+    return (np.asarray(x, dtype=float), *np.asarray(values, dtype=float).T)
+
+
+class ActuatorHistory:
+    """The actuator values of the last :data:`WINDOW` seconds of a session, redrawn at most
+    every :data:`REDRAW` seconds.
+
+    Parameters
+    ----------
+    session : Session
+        Its GUI context must be where the chart goes (e.g. inside a tab).
+    """
+
+    def __init__(self, session):
+        self.session = session
+        self._t0 = time.monotonic()
+        self.times: deque[float] = deque()
+        self.values: deque[np.ndarray] = deque()
+        self.chart = add_actuator_chart(
+            session.client.gui, f"Actuators over the last {WINDOW:g} s", "time (s)"
+        )
+        self.throttle = Throttle(self.redraw, REDRAW, session.lock, lambda: session.closed)
+        self.add()
+
+    def add(self) -> None:
+        """Append the session's current actuator values and ask for a redraw (a pose hook)."""
+        now = time.monotonic() - self._t0
+        self.times.append(now)
+        self.values.append(display_actuators(self.session.actuators))
+        while self.times and self.times[0] < now - WINDOW:
+            self.times.popleft()
+            self.values.popleft()
+        self.throttle.request()
+
+    def redraw(self) -> None:
+        """Send the window to the browser, the last values held up to now."""
+        now = time.monotonic() - self._t0
+        x = np.append(np.fromiter(self.times, float, len(self.times)), now)
+        values = np.vstack([*self.values, self.values[-1]])
+        self.chart.data = chart_data(x, values)
