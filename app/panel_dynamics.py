@@ -303,9 +303,11 @@ class DynamicsPanel:
             request = self._request
             self.progress.visible = True
         try:
-            result = inverse_dynamics(design, massprops, traj, DEFAULT_LENGTH_UNIT)
-            reach = reachability(design, traj.poses)
-            inverse_condition = np.atleast_1d(conditioning(design, traj.poses)[0])
+            # Singular samples give NaN (reported below) or LinAlgError, not warnings.
+            with np.errstate(invalid="ignore", divide="ignore"):
+                result = inverse_dynamics(design, massprops, traj, DEFAULT_LENGTH_UNIT)
+                inverse_condition = np.atleast_1d(conditioning(design, traj.poses)[0])
+                reach = reachability(design, traj.poses)
         except ValueError as exc:
             with s.lock:
                 self.progress.visible = False
@@ -318,8 +320,12 @@ class DynamicsPanel:
             bad = ~np.all(np.isfinite(result.efforts), axis=1)
             if bad.any():
                 first = int(np.flatnonzero(bad)[0])
-                why = "; ".join(reach.reasons(first)) or "no finite solution"
-                self._reject(kind, f"no efforts at t = {traj.times[first]:.4g} s: {why}")
+                why = "; ".join(reach.reasons(first))
+                self._reject(
+                    kind,
+                    f"no finite efforts at t = {traj.times[first]:.4g} s, a singular pose"
+                    + (f" ({why})" if why else ""),
+                )
                 return False
             self._show(kind, design, massprops, traj, result, reach, inverse_condition)
         return True
@@ -377,7 +383,10 @@ class DynamicsPanel:
             self._history.clear()
             poses = [s.pose]
         try:
-            self.holding, self.moving = live_efforts(s.design, self.massprops(), poses, DEMO_RATE)
+            with np.errstate(invalid="ignore", divide="ignore"):
+                self.holding, self.moving = live_efforts(
+                    s.design, self.massprops(), poses, DEMO_RATE
+                )
         except (ValueError, np.linalg.LinAlgError):
             self.holding = self.moving = None
         if self.holding is None or not np.all(np.isfinite(self.holding)):
