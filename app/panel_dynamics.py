@@ -143,9 +143,8 @@ class DynamicsPanel:
     def __init__(self, session):
         self.session = session
         self.mass = MassInputs()
-        #: The last result shown, with the trajectory it came from.
+        #: The last result shown.
         self.result: DynamicsResult | None = None
-        self.trajectory: Trajectory | None = None
         #: Live efforts at the current pose: holding (6,) and moving (6,) or None.
         self.holding: np.ndarray | None = None
         self.moving: np.ndarray | None = None
@@ -170,7 +169,7 @@ class DynamicsPanel:
                     self.mass_handles[field] = handle
             with gui.add_folder("Trajectory"):
                 self.motion = gui.add_dropdown("Motion", MOTIONS, initial_value=MOTIONS[0])
-                self.motion.on_update(lambda _: self._show_parameters())
+                self.motion.on_update(lambda _: self._on_motion())
                 self.params = self._parameters(gui, session.design)
                 self._show_parameters()
             self.compute_button = gui.add_button("Compute", icon=viser.Icon.PLAYER_PLAY)
@@ -219,6 +218,10 @@ class DynamicsPanel:
         "Hold": ("duration",),
         "Recording": (),
     }
+
+    def _on_motion(self) -> None:
+        with self.session.lock:
+            self._show_parameters()
 
     def _show_parameters(self) -> None:
         shown = self._SHOWN[self.motion.value] + ("samples",)
@@ -336,7 +339,7 @@ class DynamicsPanel:
 
     def _show(self, kind, design, massprops, traj, result, reach, inverse_condition) -> None:
         s = self.session
-        self.result, self.trajectory = result, traj
+        self.result = result
         t = result.times
         with s.client.atomic():
             self.torque_plot.data = (t, *result.torques.T)
