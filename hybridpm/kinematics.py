@@ -6,6 +6,7 @@ Actuator vectors hold (theta_1, theta_2, theta_3, L_1, L_2, L_3): the motor angl
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -103,13 +104,27 @@ def leg_joints(design: Design, poses) -> np.ndarray:
     a13 is the rotation about the radial axis (radians; the motor angle on legs 1, 3, 5),
     a24 the angle between the radial axis and the leg (radians), a35 the leg length.
     """
-    d = leg_vectors(design, poses)
+    return _joints(leg_vectors(design, poses))
+
+
+def _joints(d: np.ndarray) -> np.ndarray:
     a35 = np.linalg.norm(d, axis=-1)
     radial = np.sum(d * RADIAL_AXES, axis=-1)
     tangent = np.sum(d * TANGENT_AXES, axis=-1)
     a13 = np.arctan2(d[..., 2], tangent)
     a24 = np.arctan2(np.hypot(tangent, d[..., 2]), radial)
     return np.stack([a13, a24, a35], axis=-1)
+
+
+#: The limits checked by :func:`reachability`, in the column order of its table.
+LIMIT_NAMES = (
+    ACTUATOR_NAMES
+    + tuple(f"Leg {v + 1} length" for v in MOTOR_LEGS)
+    + tuple(f"Leg {v + 1} U-joint" for v in range(6))
+    + tuple(f"Leg {v + 1} spherical joint" for v in range(6))
+)
+#: Which columns of the table are angles (reported in degrees).
+_IS_ANGLE = np.array([True] * 3 + [False] * 6 + [True] * 12)
 
 
 @dataclass(frozen=True)
@@ -128,7 +143,8 @@ class Reachability:
 
     ok: np.ndarray
     violations: dict
-    _values: dict
+    _values: np.ndarray  # (N, len(LIMIT_NAMES)) in radians and lengths
+    _bounds: np.ndarray  # (2, len(LIMIT_NAMES))
 
     def legs(self, index: int = 0) -> np.ndarray:
         """Which legs (6,) of pose ``index`` have an actuator or a joint out of its limits."""
@@ -150,15 +166,17 @@ class Reachability:
             if name == "Pose":
                 out.append("Pose: not finite")
                 continue
-            value, (lo, hi), fmt = self._values[name]
-            v = value[index]
-            text = fmt.format(v)
+            col = LIMIT_NAMES.index(name)
+            lo, hi = self._bounds[:, col]
+            v = self._values[index, col]
+            show = math.degrees if _IS_ANGLE[col] else float
+            unit = " deg" if _IS_ANGLE[col] else ""
             bound = (
-                f"below the minimum {fmt.format(lo)}"
+                f"below the minimum {show(lo):.2f}"
                 if v < lo
-                else (f"above the maximum {fmt.format(hi)}")
+                else f"above the maximum {show(hi):.2f}"
             )
-            out.append(f"{name}: {text} is {bound}")
+            out.append(f"{name}: {show(v):.2f}{unit} is {bound}{unit}")
         return out
 
 
@@ -174,50 +192,54 @@ def _legs_of(name: str) -> list[int]:
     return list(range(6))
 
 
+def limit_bounds(design: Design) -> np.ndarray:
+    """Lower and upper bounds (2, len(LIMIT_NAMES)) of the limits, radians and lengths."""
+    if "limit_bounds" not in design._cache:
+        columns = (
+            [design.motor_range] * 3
+            + [design.piston_range] * 3
+            + [design.leg_length_range] * 3
+            + [design.ujoint_range] * 6
+            + [(0.0, design.sphere_cone)] * 6
+        )
+        design._cache["limit_bounds"] = np.array(columns, dtype=float).T
+    return design._cache["limit_bounds"]
+
+
 def reachability(design: Design, poses) -> Reachability:
     """Check actuator ranges and passive joint limits for poses (6,) or (N, 6).
 
     Angles are reported in degrees, lengths in the unit of the radii.
     """
     arr, _ = as_batch(poses, 6)
-    n = arr.shape[0]
     finite = np.all(np.isfinite(arr), axis=1)
-    safe = np.where(finite[:, None], arr, design.reset_pose)
-    joints = leg_joints(design, safe).reshape(n, 6, 3)
-    act = inverse_kinematics(design, safe).reshape(n, 6)
-    cone = sphere_angles(design, safe).reshape(n, 6)
-    deg = np.degrees
-    angle, length = "{:.2f} deg", "{:.2f}"
-    values: dict[str, tuple[np.ndarray, tuple[float, float], str]] = {}
-    for i, name in enumerate(ACTUATOR_NAMES[:3]):
-        values[name] = (deg(act[:, i]), tuple(deg(design.motor_range)), angle)
-    for i, name in enumerate(ACTUATOR_NAMES[3:]):
-        values[name] = (act[:, 3 + i], design.piston_range, length)
-    for v in MOTOR_LEGS:
-        values[f"Leg {v + 1} length"] = (joints[:, v, 2], design.leg_length_range, length)
-    for v in range(6):
-        values[f"Leg {v + 1} U-joint"] = (
-            deg(joints[:, v, 1]),
-            tuple(deg(design.ujoint_range)),
-            angle,
-        )
-    for v in range(6):
-        values[f"Leg {v + 1} spherical joint"] = (
-            deg(cone[:, v]),
-            (0.0, float(deg(design.sphere_cone))),
-            angle,
-        )
+    safe = arr if finite.all() else np.where(finite[:, None], arr, design.reset_pose)
+    R = rotation_matrix(safe)
+    d = np.einsum("nij,vj->nvi", R, design.platform_points) + (
+        safe[:, None, :3] - design.base_points
+    )
+    joints = _joints(d)
+    # The closed-form IK is a13 on the motor legs and a35 on the piston legs.
+    cone = np.arccos(np.clip(np.sum(d * R[:, None, :, 2], axis=-1) / joints[..., 2], -1.0, 1.0))
+    values = np.concatenate(
+        [
+            joints[:, MOTOR_LEGS, 0],
+            joints[:, PISTON_LEGS, 2],
+            joints[:, MOTOR_LEGS, 2],
+            joints[:, :, 1],
+            cone,
+        ],
+        axis=1,
+    )
+    bounds = limit_bounds(design)
+    bad = ~((values >= bounds[0]) & (values <= bounds[1])) & finite[:, None]
     violations: dict[str, np.ndarray] = {}
     if not finite.all():
         violations["Pose"] = ~finite
-    for name, (value, (lo, hi), _) in values.items():
-        bad = finite & ~((value >= lo) & (value <= hi))
-        if bad.any():
-            violations[name] = bad
-    ok = np.ones(n, dtype=bool)
-    for mask in violations.values():
-        ok &= ~mask
-    return Reachability(ok=ok, violations=violations, _values=values)
+    for col in np.flatnonzero(bad.any(axis=0)):
+        violations[LIMIT_NAMES[col]] = bad[:, col]
+    ok = finite & ~bad.any(axis=1)
+    return Reachability(ok=ok, violations=violations, _values=values, _bounds=bounds)
 
 
 def sphere_angles(design: Design, poses) -> np.ndarray:

@@ -96,7 +96,9 @@ def test_motor_and_ujoint_limits():
     assert "Leg 1 U-joint" in names and "Motor 1" not in names
     # Sideways along the tangent of leg 1 (+x) turns motor 1 down to about 11 degrees.
     r = reachability(d, [1000, 0, 200, 0, 0, 0])
-    assert any(t.startswith("Motor 1: 11.31 deg is below the minimum 15.00 deg") for t in r.reasons(0))
+    assert any(
+        t.startswith("Motor 1: 11.31 deg is below the minimum 15.00 deg") for t in r.reasons(0)
+    )
 
 
 def test_reachability_tells_which_legs_are_out_of_limits():
@@ -112,3 +114,14 @@ def test_reachability_tells_which_legs_are_out_of_limits():
         assert f"Leg {v + 1} " in reasons or any(
             name in reasons for name in (f"Motor {v // 2 + 1}", f"Piston {v // 2 + 1}")
         )
+
+
+def test_reachability_reads_the_same_actuator_values_as_the_ik():
+    # reachability derives the actuators from the leg vectors; they must equal the IK's.
+    rng = np.random.default_rng(9)
+    poses = DEFAULT.reset_pose + rng.uniform(-1, 1, (500, 6)) * [900, 900, 1500, 1.0, 1.0, 3.0]
+    r = reachability(DEFAULT, poses)
+    np.testing.assert_allclose(
+        r._values[:, :6], inverse_kinematics(DEFAULT, poses), rtol=1e-12, atol=1e-12
+    )
+    assert 0 < r.ok.sum() < len(poses)
