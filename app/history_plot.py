@@ -28,6 +28,15 @@ def display_actuators(actuators) -> np.ndarray:
     return out
 
 
+def placeholder(n: int) -> tuple[np.ndarray, ...]:
+    """Data for a chart of ``n`` arrays that has nothing to show yet: one blank point.
+
+    A uPlot chart created with empty arrays draws nothing after later data updates in
+    viser 1.1.1, so charts start with this instead.
+    """
+    return (np.zeros(1), *(np.full(1, np.nan) for _ in range(n - 1)))
+
+
 def add_actuator_chart(gui, title: str, x_label: str):
     """A uPlot chart with one series per actuator and an empty x axis labelled ``x_label``."""
     series = [{"label": x_label}]
@@ -36,7 +45,7 @@ def add_actuator_chart(gui, title: str, x_label: str):
             {"label": name, "scale": "deg" if k < 3 else "mm", "stroke": COLORS[k], "width": 1.5}
         )
     return gui.add_uplot(
-        data=tuple(np.zeros(0) for _ in range(7)),
+        data=placeholder(7),
         series=tuple(series),
         title=title,
         scales={"x": {"time": False}, "deg": {"auto": True}, "mm": {"auto": True}},

@@ -16,7 +16,7 @@ import viser
 from hybridpm.design import ACTUATOR_NAMES
 from hybridpm.sweep import THESIS_SWEEPS, SweepResult, sweep
 
-from .history_plot import display_actuators
+from .history_plot import display_actuators, placeholder
 from .panel_actuators import shown, unit
 
 CUSTOM = "Custom"
@@ -41,7 +41,7 @@ def _pose_chart(gui, title: str, names: tuple[str, ...], y_label: str):
                 entry["dash"] = (6.0, 4.0)
             series.append(entry)
     return gui.add_uplot(
-        data=tuple(np.zeros(0) for _ in range(7)),
+        data=placeholder(7),
         series=tuple(series),
         title=title,
         scales={"x": {"time": False}},

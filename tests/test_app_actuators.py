@@ -6,6 +6,7 @@ read its session after setting handle values from Python (which runs the callbac
 
 from __future__ import annotations
 
+import io
 import math
 import re
 import threading
@@ -151,6 +152,16 @@ def type_in_tab(page, label: str, value: float) -> None:
     box.press("Enter")
 
 
+def chart_pixels(page, title: str, rgb: tuple[int, int, int], tol: int = 40) -> int:
+    """Pixels near the colour ``rgb`` in a screenshot of the uPlot chart titled ``title``."""
+    from PIL import Image
+
+    chart = page.locator(".uplot", has_text=title).first
+    chart.scroll_into_view_if_needed()
+    pixels = np.asarray(Image.open(io.BytesIO(chart.screenshot())).convert("RGB"), dtype=int)
+    return int(np.sum(np.all(np.abs(pixels - np.array(rgb)) <= tol, axis=-1)))
+
+
 def readout(page, name: str) -> str:
     """The text of an Input parameters readout, e.g. "2000.00 mm"."""
     return number_box(page, name).input_value()
@@ -266,6 +277,8 @@ def test_uploading_an_ikd_recorded_by_the_app_replays_it(ui, tmp_path):
     visited: list[np.ndarray] = []
     session.on_pose_change.append(lambda: visited.append(session.pose.copy()))
     open_tab(page, "Replay")
+    title, orange = "Recorded actuators, played so far", (180, 83, 9)
+    legend = chart_pixels(page, title, orange)  # piston 1's legend marker; no line yet
     upload(page, path)
     wait_for(lambda: "recorded.ikd" in body(page) and "4 samples" in body(page), what="opened")
     np.testing.assert_allclose(session.pose, recorded.poses[0], atol=1e-12)
@@ -277,6 +290,8 @@ def test_uploading_an_ikd_recorded_by_the_app_replays_it(ui, tmp_path):
     )
     assert not panel.playing
     np.testing.assert_allclose(session.pose, recorded.poses[-1], atol=1e-12)
+    # The recorded actuators are drawn: motor 1 (dark blue) and piston 1 (dark orange).
+    wait_for(lambda: chart_pixels(page, title, orange) > legend + 60, what="piston 1's line")
     # Every recorded pose was shown, in order (the samples are 0.12 s apart, the frames
     # 1/30 s), and the actuators followed the file's columns.
     firsts = [
@@ -298,6 +313,21 @@ def test_uploading_an_ikd_recorded_by_the_app_replays_it(ui, tmp_path):
     t1 = recorded.times[1] - recorded.times[0]
     set_number(page, "Time (s)", round(t1 + 0.005, 2))
     wait_for(lambda: np.allclose(session.pose, recorded.poses[1], atol=1e-9), what="seek")
+    assert errors == []
+
+
+def test_a_sweep_run_in_the_browser_draws_both_routes(ui):
+    page, session, errors = ui
+    open_tab(page, "Sweep")
+    title = "Platform position (mm)"
+    red, blue = (220, 38, 38), (37, 99, 235)  # x and z
+    legend = chart_pixels(page, title, red)  # the legend's markers; no line yet
+    page.get_by_role("button", name="Run sweep").click()
+    wait_for(lambda: "Largest disagreement" in body(page), what="the sweep's summary")
+    result = session.sweep_panel.result
+    assert result.actuators == (0,) and result.event == "none"
+    wait_for(lambda: chart_pixels(page, title, red) > legend + 100, what="the x lines drawn")
+    assert chart_pixels(page, title, blue) > legend + 100
     assert errors == []
 
 
