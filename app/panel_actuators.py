@@ -49,7 +49,10 @@ def slider_ranges(design: Design) -> list[tuple[float, float]]:
     so that a target beyond a limit can be asked for and is refused with the reason."""
     m_lo, m_hi = np.degrees(design.motor_range)
     p_lo, p_hi = design.piston_range
-    motor = (max(m_lo - 15.0, -180.0), min(m_hi + 15.0, 180.0))
+    # Rounded (and + 0.0 for a negative zero): degrees of a radian range carry round-off.
+    motor = tuple(
+        float(round(v, 6)) + 0.0 for v in (max(m_lo - 15.0, -180.0), min(m_hi + 15.0, 180.0))
+    )
     piston = (0.5 * p_lo, p_hi + 0.5 * (p_hi - p_lo))
     return [motor] * 3 + [piston] * 3
 

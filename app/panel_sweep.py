@@ -189,6 +189,8 @@ class SweepPanel:
                 chart.data = (x, *tracked[:, cols].T, *newton[:, cols].T)
                 chart.axes = ({"label": x_label}, chart.axes[1])
             self.summary.content = self.describe(result)
+            with self.session._quietly():
+                self.sample.value = 0
             self.sample.max = len(x) - 1
             self.sample.disabled = False
 

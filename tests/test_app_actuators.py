@@ -346,6 +346,18 @@ def test_actuator_sliders_follow_every_other_pose_change(session):
     np.testing.assert_allclose(slider_values(), expected, atol=0.051)
     session.reset_position()
     np.testing.assert_allclose(slider_values(), [90, 90, 90, 2000, 2000, 2000])
+    # A new stroke: the piston sliders span its limits (0.5 to 1.5 stroke) with room.
+    try:
+        session.construction["stroke"].value = 1500.0
+        lo, hi = session.design.piston_range
+        assert (lo, hi) == (750.0, 2250.0)
+        assert all(s.min < lo and s.max > hi for s in panel.sliders[3:])
+        np.testing.assert_allclose(
+            slider_values(), closed_form_ik(session.design, session.pose), atol=0.051
+        )
+    finally:
+        session.construction["stroke"].value = 2000.0
+    session.reset_position()
     # The demonstration: the sliders follow it, and moving one stops it.
     session.start_demo()
     wait_for(lambda: np.linalg.norm(session.pose[:3] - DEFAULT.reset_pose[:3]) > 5.0)
