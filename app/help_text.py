@@ -24,6 +24,29 @@ demonstration), then *Save* downloads an `.ikd` text file: time (s), x, y, z (mm
 roll, pitch, yaw (deg), Motor 1-3 (deg), Piston 1-3 (mm). *Clear data* empties the memory.
 At most 1,000,000 samples are held; recording stops there and says so.
 
+**Actuators**: sliders for the six inputs. Moving one runs the forward kinematics along
+the way from the current pose (path tracking); the platform and the pose sliders follow. A
+target behind a singularity or a limit is refused: the platform stays and the slider comes
+back. *Show assembly modes* draws the other platforms that the same inputs allow.
+
+**Singularity and conditioning** (under the readouts): the singularity class in the thesis's
+naming (first kind: J_x singular, the platform moves with locked actuators; second kind: J_q
+singular, a motor leg along its radial axis) and the inverse condition number (1 is best).
+
+**Sweep**: move one or more actuators over a range (the thesis's cases 4.2.1 to 4.2.5 or your
+own) and plot the platform position and orientation, by path tracking and by Newton.
+
+**Replay**: open an `.ikd` file (up to 50 MB) and play it back with the time slider.
+
+**Dynamics**: mass properties and a motion give the motor torques and piston forces over
+time; the efforts that hold the platform show live under the readouts.
+
+**Synthesis**: CASSoM structural synthesis from the DOF of the workspace and of the
+mechanism and the platforms used.
+
+**Workspace**: the reachable positions at the current orientation, with their volume, the
+accuracy ellipsoid at the platform and the yaw range.
+
 **3D view**: drag to orbit, scroll to zoom, right-drag to pan. The motors sit on the
 radial first axes of the U-joints of the inner legs; a piston's rod slides out of its
 housing.
