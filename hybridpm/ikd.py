@@ -179,11 +179,12 @@ def parse_ikd(text: str) -> IKDData:
 
 def _samples(lines: list[str], body: int) -> np.ndarray:
     """Sample rows from ``lines[body:]``: numpy's parser first, line by line for the error."""
+    text = "\n".join(lines[body:])
+    if not text.strip():
+        return np.empty((0, 13))
     try:
         with np.errstate(invalid="ignore"):
-            samples = np.loadtxt(io.StringIO("\n".join(lines[body:])), comments=None, ndmin=2)
-        if samples.size == 0:
-            return np.empty((0, 13))
+            samples = np.loadtxt(io.StringIO(text), comments=None, ndmin=2)
         if (
             samples.shape[1] == 13
             and np.all(np.isfinite(samples))

@@ -97,3 +97,9 @@ def test_recording_grows_keeps_order_and_stops_at_its_capacity():
     assert np.array_equal(parse_ikd(format_ikd(Design(1000, 1500, 2000), rows)).samples, rows)
     rec.clear()
     assert len(rec) == 0 and rec.rows().shape == (0, 13)
+
+
+def test_a_file_without_samples_reads_as_empty(recwarn):
+    data = parse_ikd(format_ikd(DEFAULT, np.empty((0, 13))))
+    assert data.samples.shape == (0, 13)
+    assert not [w for w in recwarn if "no data" in str(w.message)]
