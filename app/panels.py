@@ -12,6 +12,7 @@ from . import (
     panel_singularity,
     panel_sweep,
     panel_synthesis,
+    panel_workspace,
 )
 
 EXTRA_PANELS: list = [
@@ -21,4 +22,5 @@ EXTRA_PANELS: list = [
     panel_actuators.build,
     panel_sweep.build,
     panel_replay.build,
+    panel_workspace.build,
 ]

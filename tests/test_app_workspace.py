@@ -1,0 +1,409 @@
+"""The Workspace tab of the app (issue 5).
+
+A browser check drives the tab with Playwright; in-process checks share one page, set the
+panel's handles from Python and compare what it shows with the core called here, and with
+routes of their own (binary erosion for the boundary nodes, finite differences of the
+inverse kinematics for the error covariance, the closed form of the home orientation).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections import Counter
+
+import numpy as np
+import pytest
+from browser import CHROMIUM, CHROMIUM_ARGS, open_page, open_tab, wait_for
+from conftest import DEFAULT, reachable_poses
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from scipy import ndimage
+from viser.transforms import SO3
+
+from app.panel_workspace import (
+    ELLIPSOID_SIZE,
+    MM3_PER_M3,
+    PLOT_SAMPLES,
+    boundary_surface,
+    exaggeration,
+)
+from app.server import HybridApp
+from hybridpm import inverse_kinematics
+from hybridpm.limits import check_limits
+from hybridpm.workspace import constant_orientation_workspace, error_ellipsoid, yaw_range
+
+playwright_api = pytest.importorskip("playwright.sync_api")
+
+#: The lowest resolution offered: the fastest workspace.
+FAST = "24"
+
+
+@pytest.fixture(scope="module")
+def app():
+    server = HybridApp(port=0)
+    yield server
+    server.stop()
+
+
+@pytest.fixture(scope="module")
+def browser(tmp_path_factory):
+    with playwright_api.sync_playwright() as p:
+        context = p.chromium.launch_persistent_context(
+            str(tmp_path_factory.mktemp("chromium-profile")),
+            executable_path=CHROMIUM,
+            args=CHROMIUM_ARGS,
+            headless=True,
+            viewport={"width": 1400, "height": 900},
+        )
+        yield context
+        context.close()
+
+
+@pytest.fixture(scope="module")
+def session(app, browser):
+    """One page shared by the in-process checks (opened after the browser check)."""
+    page, session = open_page(browser, app)
+    yield session
+    page.close()
+
+
+def compute(panel) -> None:
+    """Start a workspace computation and wait for its result."""
+    assert panel.compute()
+    wait_for(lambda: not panel.job.busy, timeout=60, what="the workspace")
+
+
+def set_design(session, **fields) -> None:
+    for field, value in fields.items():
+        session.construction[field].value = value
+
+
+def enclosed_volume(vertices: np.ndarray, faces: np.ndarray) -> float:
+    a, b, c = (vertices[faces[:, k]] for k in range(3))
+    return float(np.einsum("ij,ij->i", a, np.cross(b, c)).sum() / 6.0)
+
+
+def assert_closed_and_oriented(faces: np.ndarray) -> None:
+    """Every directed edge a->b is matched by as many b->a: closed, consistently oriented."""
+    edges = Counter(
+        map(tuple, np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]))
+    )
+    assert all(edges[(b, a)] == count for (a, b), count in edges.items())
+
+
+# ------------------------------------------------------------------ browser
+
+
+def test_workspace_tab_in_the_browser(app, browser):
+    page, session = open_page(browser, app)
+    panel = session.workspace_panel
+    open_tab(page, "Workspace")
+    text = lambda: page.locator("body").inner_text()  # noqa: E731
+    wait_for(lambda: "Yaw range" in text() and "Worst-case error" in text(), what="the readouts")
+    panel.resolution.value = FAST
+    page.get_by_role("button", name="Compute workspace").click()
+    wait_for(lambda: panel.result is not None, timeout=60, what="the workspace")
+    volume = f"{panel.result.workspace.volume / MM3_PER_M3:.4g} m³"
+    wait_for(lambda: volume in text(), what="the volume in the page")
+    nodes = ["/workspace/points", "/workspace/surface", "/accuracy/ellipsoid"]
+    wait_for(
+        lambda: page.evaluate(
+            f"() => {nodes!r}.every(n => window.__viserMutable.nodeRefFromName[n] !== undefined)"
+        ),
+        what="the workspace and ellipsoid nodes",
+    )
+    # With live updates off, the button brings the ellipsoid to the new pose.
+    panel.live.value = False
+    session.set_pose(np.array([250.0, 0.0, 2000.0, 0.0, 0.0, 0.0]), sliders=True)
+    assert panel.ellipsoid_frame.position[0] == 0.0
+    page.get_by_role("button", name="Update ellipsoid").click()
+    wait_for(lambda: panel.ellipsoid_frame.position[0] == 250.0, what="the button's update")
+    # Hiding it in the browser hides the drawn node.
+    page.get_by_role("checkbox", name="Show workspace").uncheck()
+    wait_for(lambda: not panel.frame.visible, what="the toggle")
+    wait_for(
+        lambda: page.evaluate("() => !window.__viserMutable.nodeRefFromName['/workspace'].visible"),
+        what="the workspace hidden in the browser",
+    )
+    page.close()
+
+
+# ------------------------------------------------------------------ workspace
+
+
+def test_the_shown_workspace_is_the_cores_and_progress_reaches_100(session):
+    panel = session.workspace_panel
+    panel.resolution.value = FAST
+    pose = np.array([0.0, 0.0, 2000.0, math.radians(8.0), math.radians(-3.0), math.radians(20.0)])
+    session.set_pose(pose, sliders=True)
+    assert panel.compute()
+    # A second click while it runs starts nothing.
+    assert not panel.compute()
+    assert session.log[-1].endswith("Workspace: a computation is already running")
+    seen = []
+    while panel.job.busy:
+        seen.append(panel.progress.value)
+        time.sleep(0.01)
+    seen.append(panel.progress.value)
+    assert seen == sorted(seen) and seen[-1] == 100.0 and not panel.compute_button.disabled
+    core = constant_orientation_workspace(DEFAULT, pose[3:], int(FAST))
+    ws = panel.result.workspace
+    np.testing.assert_array_equal(ws.inside, core.inside)
+    np.testing.assert_array_equal(ws.orientation, pose[3:])
+    assert ws.volume == core.volume and ws.volume_error == core.volume_error
+    np.testing.assert_array_equal(ws.bounds, core.bounds)
+    shown = panel.summary.content
+    assert f"{core.volume / MM3_PER_M3:.4g} m³ ± {core.volume_error / MM3_PER_M3:.2g} m³" in shown
+    for axis, (lo, hi) in zip("xyz", core.bounds, strict=True):
+        assert f"{axis} {lo:.1f} .. {hi:.1f}" in shown
+    assert panel.stale.content == ""
+    # Another orientation: the workspace shown is marked out of date.
+    session.pose_sliders[3].value = 0.0
+    assert "orientation changed" in panel.stale.content
+
+
+def test_every_point_of_the_cloud_passes_the_limits_and_the_surface_encloses_the_volume(
+    session,
+):
+    panel = session.workspace_panel
+    panel.resolution.value = FAST
+    session.set_pose(np.array([0.0, 0.0, 2000.0, math.radians(5.0), 0.0, 0.0]), sliders=True)
+    compute(panel)
+    result = panel.result
+    ws = result.workspace
+    # The points are the reachable nodes with an unreachable (or off-grid) face neighbour.
+    six = ndimage.generate_binary_structure(3, 1)
+    edge = ws.inside & ~ndimage.binary_erosion(ws.inside, six, border_value=0)
+    idx = np.nonzero(edge)
+    expected = np.stack([ws.axes[k][idx[k]] for k in range(3)], axis=1)
+    np.testing.assert_array_equal(result.points, expected)
+    np.testing.assert_array_equal(panel.cloud.points, result.points.astype(np.float32))
+    poses = np.concatenate([result.points, np.broadcast_to(ws.orientation, (len(expected), 3))], 1)
+    assert len(poses) > 100 and check_limits(DEFAULT, poses).ok.all()
+    # Each of them has a neighbour one grid step away that fails the detailed check or lies
+    # outside the search box (where nothing is reachable).
+    h = ws.cell
+    outside = np.zeros(len(poses), dtype=bool)
+    for k in range(3):
+        for sign in (-1.0, 1.0):
+            step = poses.copy()
+            step[:, k] += sign * h[k]
+            off = (step[:, k] < ws.box[k, 0]) | (step[:, k] > ws.box[k, 1])
+            outside |= off | ~check_limits(DEFAULT, step).ok
+    assert outside.all()
+    assert_closed_and_oriented(result.faces)
+    # The surface runs half a cell outside the boundary nodes at most: its volume is the
+    # workspace's to within the boundary layer of half a cell.
+    volume = enclosed_volume(result.vertices, result.faces)
+    assert abs(volume - ws.volume) < 0.5 * np.max(h) * 2 * np.sum(
+        [np.ptp(ws.bounds[a]) * np.ptp(ws.bounds[b]) for a, b in ((0, 1), (1, 2), (0, 2))]
+    )
+    np.testing.assert_array_equal(panel.surface.vertices, result.vertices.astype(np.float32))
+
+
+def test_show_and_draw_choices_set_the_nodes_visibility(session):
+    panel = session.workspace_panel
+    if panel.result is None:
+        panel.resolution.value = FAST
+        compute(panel)
+    panel.show.value = True
+    panel.draw_as.value = "Points"
+    assert panel.frame.visible and panel.cloud.visible and not panel.surface.visible
+    panel.draw_as.value = "Surface"
+    assert panel.surface.visible and not panel.cloud.visible
+    panel.show.value = False
+    assert not panel.frame.visible
+    panel.show.value = True
+    panel.draw_as.value = "Surface and points"
+    assert panel.frame.visible and panel.cloud.visible and panel.surface.visible
+
+
+def test_the_option_recomputes_when_the_construction_changes(session):
+    panel = session.workspace_panel
+    panel.resolution.value = FAST
+    session.set_pose(DEFAULT.reset_pose, sliders=True)
+    compute(panel)
+    panel.auto.value = False
+    set_design(session, stroke=1800.0)
+    assert not panel.job.busy and "construction changed" in panel.stale.content
+    # Ticking the option catches up at once.
+    panel.auto.value = True
+    wait_for(lambda: not panel.job.busy, timeout=60, what="the recomputation")
+    assert panel.result.design == session.design and panel.result.design.stroke == 1800.0
+    set_design(session, outer_radius=1600.0)
+    assert panel.job.busy
+    wait_for(lambda: not panel.job.busy, timeout=60, what="the recomputation")
+    assert panel.result.design.outer_radius == 1600.0 and panel.stale.content == ""
+    core = constant_orientation_workspace(session.design, session.pose[3:], int(FAST))
+    assert panel.result.workspace.volume == core.volume
+    panel.auto.value = False
+    set_design(session, outer_radius=1500.0, stroke=2000.0)
+    assert session.design == DEFAULT
+
+
+def _cube_grid(n: int, lo: float = -1.0, hi: float = 1.0) -> tuple:
+    h = (hi - lo) / n
+    axis = lo + (np.arange(n) + 0.5) * h
+    return (axis, axis, axis), np.stack(np.meshgrid(axis, axis, axis, indexing="ij"), -1)
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    n=st.integers(12, 28),
+    centre=st.tuples(*[st.floats(-0.2, 0.2)] * 3),
+    semi=st.tuples(*[st.floats(0.3, 0.75)] * 3),
+)
+def test_boundary_surface_of_an_ellipsoid_is_closed_and_encloses_its_volume(n, centre, semi):
+    axes, grid = _cube_grid(n)
+    inside = np.sum(((grid - centre) / semi) ** 2, axis=-1) < 1.0
+    vertices, faces = boundary_surface(inside, axes)
+    assert_closed_and_oriented(faces)
+    h = 2.0 / n
+    # Every vertex lies within a cell diagonal of the true boundary.
+    radial = np.sqrt(np.sum(((vertices - centre) / semi) ** 2, axis=-1))
+    assert np.all(np.abs(radial - 1.0) * min(semi) <= math.sqrt(3) * h)
+    exact = 4.0 / 3.0 * math.pi * np.prod(semi)
+    area = 4.0 * math.pi * max(semi) ** 2
+    assert abs(enclosed_volume(vertices, faces) - exact) < 0.5 * h * area
+
+
+# ------------------------------------------------------------------ accuracy
+
+
+@settings(max_examples=200, deadline=None)
+@given(largest=st.floats(1e-9, 1e9), target=st.floats(1e-3, 1e6))
+def test_exaggeration_is_the_largest_1_2_5_factor_that_fits(largest, target):
+    f = exaggeration(largest, target)
+    mantissa = f / 10.0 ** math.floor(math.log10(f) + 1e-9)
+    assert min(abs(mantissa - m) for m in (1.0, 2.0, 5.0)) < 1e-9
+    assert f * largest <= target * (1 + 1e-9)
+    assert f * largest > target / 2.5 * (1 - 1e-9)
+
+
+def pose_covariance_by_finite_differences(design, pose, motor_sigma, piston_sigma):
+    """Position error covariance from the IK alone: dq = A dp, so dp = A^-1 dq."""
+    eps = 1e-6 * np.array([1000.0, 1000.0, 1000.0, 1.0, 1.0, 1.0])
+    A = np.empty((6, 6))
+    for j in range(6):
+        step = np.zeros(6)
+        step[j] = eps[j]
+        A[:, j] = (
+            inverse_kinematics(design, pose + step) - inverse_kinematics(design, pose - step)
+        ) / (2 * eps[j])
+    B = np.linalg.inv(A) * np.array([motor_sigma] * 3 + [piston_sigma] * 3)
+    return (B @ B.T)[:3, :3]
+
+
+@settings(
+    max_examples=10, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(pose=reachable_poses())
+def test_the_drawn_ellipsoid_is_the_error_covariance_at_the_platform(session, pose):
+    panel = session.workspace_panel
+    panel.live.value = True
+    panel.show_ellipsoid.value = True
+    panel.motor_sigma.value, panel.piston_sigma.value = 0.02, 0.05
+    session.set_pose(pose, sliders=False)
+    e = error_ellipsoid(DEFAULT, pose, math.radians(0.02), 0.05)
+    # From the drawing: the frame's rotation and the mesh's scale, undone by the factor.
+    turn = SO3(np.asarray(panel.ellipsoid_frame.wxyz)).as_matrix()
+    axes = np.asarray(panel.ellipsoid_mesh.scale) / panel.factor
+    drawn = turn @ np.diag(axes**2) @ turn.T
+    fd = pose_covariance_by_finite_differences(DEFAULT, pose, math.radians(0.02), 0.05)
+    np.testing.assert_allclose(drawn, fd, rtol=1e-4, atol=1e-6 * np.max(axes) ** 2)
+    np.testing.assert_allclose(panel.ellipsoid_frame.position, pose[:3], atol=1e-9)
+    assert panel.ellipsoid_mesh.visible and panel.ellipsoid_frame.visible
+    shown = panel.accuracy_text.content
+    assert f"position {e.position_worst:.4g} mm" in shown
+    assert f"orientation {math.degrees(e.orientation_worst):.4g}°" in shown
+    assert f"drawn enlarged {panel.factor:g}×" in shown
+    assert np.max(axes) * panel.factor <= ELLIPSOID_SIZE * DEFAULT.inner_radius * (1 + 1e-9)
+
+
+def test_live_off_waits_for_the_button_and_bad_sigmas_are_refused(session):
+    panel = session.workspace_panel
+    panel.live.value = True
+    panel.motor_sigma.value, panel.piston_sigma.value = 0.01, 0.01
+    session.set_pose(DEFAULT.reset_pose, sliders=True)
+    before = panel.accuracy_text.content
+    panel.live.value = False
+    session.pose_sliders[3].value = 10.0
+    assert panel.accuracy_text.content == before
+    panel.update_accuracy()  # what the Update ellipsoid button runs
+    moved = error_ellipsoid(DEFAULT, session.pose, math.radians(0.01), 0.01)
+    assert f"position {moved.position_worst:.4g} mm" in panel.accuracy_text.content
+    assert panel.accuracy_text.content != before
+    shown = panel.accuracy_text.content
+    for handle, bad, name in (
+        (panel.motor_sigma, -1.0, "Motor sigma must be a finite number >= 0 deg, got -1"),
+        (panel.piston_sigma, float("nan"), "Piston sigma must be a finite number >= 0 mm"),
+    ):
+        handle.value = bad
+        assert name in session.log[-1] and "the previous values are kept" in session.log[-1]
+        assert panel.sigmas == (0.01, 0.01) and handle.value == 0.01
+        assert panel.accuracy_text.content == shown
+    # Both zero: no error, nothing drawn.
+    panel.motor_sigma.value, panel.piston_sigma.value = 0.0, 0.0
+    assert panel.factor is None and not panel.ellipsoid_mesh.visible
+    assert "position 0 mm" in panel.accuracy_text.content
+    panel.motor_sigma.value, panel.piston_sigma.value = 0.01, 0.01
+    assert panel.ellipsoid_mesh.visible
+    panel.live.value = True
+    session.pose_sliders[3].value = 0.0
+
+
+# ------------------------------------------------------------------ yaw range and plots
+
+
+def test_the_yaw_readout_is_the_cores_at_the_current_position(session):
+    panel = session.workspace_panel
+    pose = np.array([200.0, -100.0, 1900.0, math.radians(4.0), 0.0, math.radians(30.0)])
+    session.set_pose(pose, sliders=True)
+    wait_for(
+        lambda: panel.yaw is not None and np.array_equal(panel.yaw[0], pose[:3]),
+        what="the yaw range here",
+    )
+    yr = yaw_range(DEFAULT, pose[:3])
+    assert panel.yaw[1] == yr and not yr.full
+    low, high = math.degrees(yr.low), math.degrees(yr.high)
+    assert f"{low:.2f}° .. {high:.2f}° (span {high - low:.2f}°)" in panel.yaw_text.content
+    # The ends are the limits of the yaw turn with roll = pitch = 0 at this position.
+    ends = np.array([[*pose[:3], 0.0, 0.0, yaw] for yaw in (yr.low, yr.high)])
+    assert check_limits(DEFAULT, ends + [0, 0, 0, 0, 0, 1e-6] * np.array([[1], [-1]])).ok.all()
+    assert not check_limits(DEFAULT, ends + [0, 0, 0, 0, 0, 1e-3] * np.array([[-1], [1]])).ok.any()
+    # Only the position matters: turning the platform computes nothing new.
+    wait_for(lambda: not panel.yaw_job.busy, what="the yaw job to end")
+    session.pose_sliders[5].value = -10.0
+    assert not panel.yaw_job.busy
+
+
+def test_the_plots_are_the_inverse_kinematics_over_roll_and_z(session):
+    panel = session.workspace_panel
+    panel.range_inputs["roll"].value = (-30.0, 30.0)
+    panel.range_inputs["z"].value = (1000.0, 3000.0)
+    session.set_pose(DEFAULT.reset_pose, sliders=True)
+    panel.plots.flush()
+    x, *series = panel.z_chart.data
+    np.testing.assert_allclose(x, np.linspace(1000.0, 3000.0, PLOT_SAMPLES))
+    # Home orientation above the centre: every motor at 90 degrees, every piston at z.
+    np.testing.assert_allclose(series[:3], 90.0, atol=1e-12)
+    np.testing.assert_allclose(series[3:], np.broadcast_to(x, (3, PLOT_SAMPLES)), rtol=1e-14)
+    pose = np.array([150.0, 80.0, 2100.0, 0.0, math.radians(6.0), math.radians(-12.0)])
+    session.set_pose(pose, sliders=True)
+    panel.plots.flush()
+    rolls, *series = panel.roll_chart.data
+    np.testing.assert_allclose(rolls, np.linspace(-30.0, 30.0, PLOT_SAMPLES))
+    # The middle sample is the current pose (roll 0): its values are the readouts'.
+    middle = np.array(series)[:, PLOT_SAMPLES // 2]
+    np.testing.assert_allclose(middle[:3], np.degrees(session.actuators[:3]), rtol=1e-12)
+    np.testing.assert_allclose(middle[3:], session.actuators[3:], rtol=1e-12)
+    poses = np.tile(pose, (PLOT_SAMPLES, 1))
+    poses[:, 3] = np.radians(rolls)
+    ik = inverse_kinematics(DEFAULT, poses)
+    np.testing.assert_allclose(np.array(series)[:3].T, np.degrees(ik[:, :3]), rtol=1e-12)
+    np.testing.assert_allclose(np.array(series)[3:].T, ik[:, 3:], rtol=1e-12)
+    # A reversed range is refused and the last one kept.
+    panel.range_inputs["z"].value = (2500.0, 1500.0)
+    assert "z range must be two finite numbers, from < to (mm)" in session.log[-1]
+    assert tuple(panel.range_inputs["z"].value) == (1000.0, 3000.0)
