@@ -17,8 +17,8 @@ import viser
 
 from hybridpm import Design, forward_kinematics
 from hybridpm.design import ACTUATOR_NAMES
-from hybridpm.pose import wrap_angle
-from hybridpm.tracking import live_step, pose_gap
+from hybridpm.pose import pose_distance, wrap_angle
+from hybridpm.tracking import live_step
 
 from .ghosts import GhostPlatforms
 from .history_plot import ActuatorHistory, display_actuators
@@ -235,7 +235,7 @@ class ActuatorPanel:
                 self.modes_text.content = "The pose changed during the search: press again."
                 return
             length = design.characteristic_length
-            other = pose_gap(found, np.broadcast_to(pose, found.shape), length) > (
+            other = pose_distance(found, np.broadcast_to(pose, found.shape), length) > (
                 SAME_MODE * length
             )
             ghosts = found[np.atleast_1d(other)]

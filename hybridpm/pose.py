@@ -113,6 +113,20 @@ def wrap_angle(angle):
     return (np.asarray(angle) + np.pi) % (2 * np.pi) - np.pi
 
 
+def rotation_angle(a, b) -> np.ndarray:
+    """Angle (radians) of the rotation between the orientations of poses (6,) or (N, 6).
+
+    A scalar or (N,); exact also for nearly equal orientations.
+    """
+    pa, single = as_batch(a, 6)
+    pb, _ = as_batch(b, 6)
+    qa, qb = quaternion(pa), quaternion(pb)
+    # |qa - qb| = 2 sin(angle / 4) stays accurate for tiny angles, unlike arccos(qa . qb).
+    chord = np.minimum(np.linalg.norm(qa - qb, axis=1), np.linalg.norm(qa + qb, axis=1))
+    angle = 4 * np.arcsin(np.clip(chord / 2, 0.0, 1.0))
+    return angle[0] if single else angle
+
+
 def pose_distance(a, b, length: float) -> np.ndarray:
     """Distance between poses: position difference plus ``length`` times the rotation angle.
 
@@ -120,12 +134,7 @@ def pose_distance(a, b, length: float) -> np.ndarray:
     """
     pa, single = as_batch(a, 6)
     pb, _ = as_batch(b, 6)
-    dpos = np.linalg.norm(pa[:, :3] - pb[:, :3], axis=1)
-    qa, qb = quaternion(pa), quaternion(pb)
-    # |qa - qb| = 2 sin(angle / 4) stays accurate for tiny angles, unlike arccos(qa . qb).
-    chord = np.minimum(np.linalg.norm(qa - qb, axis=1), np.linalg.norm(qa + qb, axis=1))
-    angle = 4 * np.arcsin(np.clip(chord / 2, 0.0, 1.0))
-    out = dpos + length * angle
+    out = np.linalg.norm(pa[:, :3] - pb[:, :3], axis=1) + length * rotation_angle(pa, pb)
     return out[0] if single else out
 
 

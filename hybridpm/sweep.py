@@ -15,7 +15,8 @@ import numpy as np
 from .design import ACTUATOR_NAMES, Design
 from .forward import forward_kinematics
 from .kinematics import inverse_kinematics
-from .tracking import SINGULARITY_MARGIN, _single, rotation_angle, track_forward_kinematics
+from .pose import rotation_angle
+from .tracking import SINGULARITY_MARGIN, _single, track_forward_kinematics
 
 #: The actuator sets of the thesis's sweeps, sections 4.2.1 to 4.2.5.
 THESIS_SWEEPS = {

@@ -34,7 +34,7 @@ from .jacobian import (
     singularity_codes,
 )
 from .kinematics import inverse_kinematics, reachability
-from .pose import as_batch, rotation_matrix, wrap_angle
+from .pose import as_batch, pose_distance, wrap_angle
 
 #: Kinds of event that stop the tracking ("none" when the whole path is followed).
 EVENTS = ("none", "first kind", "second kind", "combined", "limits", "no convergence")
@@ -167,32 +167,6 @@ class _Failure:
     text: str
     detail: str
     bracket: bool
-
-
-def rotation_angle(a, b) -> np.ndarray:
-    """Angle (radians) of the rotation between the orientations of poses (6,) or (N, 6).
-
-    Computed as 2 arcsin(|R_a - R_b|_F / sqrt(8)), exact also for nearly equal poses,
-    where the arccos of :func:`hybridpm.pose.pose_distance` cannot resolve angles below
-    about 1e-8 rad.  A scalar or (N,).
-    """
-    pa, single = as_batch(a, 6)
-    pb, _ = as_batch(b, 6)
-    diff = np.linalg.norm(rotation_matrix(pa) - rotation_matrix(pb), axis=(1, 2))
-    out = 2 * np.arcsin(np.minimum(diff / np.sqrt(8.0), 1.0))
-    return out[0] if single else out
-
-
-def pose_gap(a, b, length: float) -> np.ndarray:
-    """Distance between poses: position difference plus ``length`` times the rotation angle.
-
-    Like :func:`hybridpm.pose.pose_distance` but exact for nearly equal poses (see
-    :func:`rotation_angle`).  Shapes (6,) or (N, 6); the result is a scalar or (N,).
-    """
-    pa, single = as_batch(a, 6)
-    pb, _ = as_batch(b, 6)
-    out = np.linalg.norm(pa[:, :3] - pb[:, :3], axis=1) + length * rotation_angle(pa, pb)
-    return out[0] if single else out
 
 
 def track_forward_kinematics(
@@ -377,8 +351,11 @@ class _Tracker:
         if status != "converged":
             return None, _stuck(f"the corrector ends {status}")
         pose = res.pose
-        moved = pose_gap(predicted, state.pose, self.length)
-        if pose_gap(pose, predicted, self.length) > JUMP_RATIO * moved + _JUMP_FLOOR * self.length:
+        moved = pose_distance(predicted, state.pose, self.length)
+        if (
+            pose_distance(pose, predicted, self.length)
+            > JUMP_RATIO * moved + _JUMP_FLOOR * self.length
+        ):
             return None, _stuck("the corrector jumps away from the prediction")
         return self._assess(pose, q, state)
 

@@ -19,12 +19,10 @@ from hybridpm import (
     reachability,
 )
 from hybridpm.jacobian import SINGULARITY_TOL
-from hybridpm.pose import pose_distance, wrap_angle
+from hybridpm.pose import pose_distance, rotation_angle, rotation_matrix, wrap_angle
 from hybridpm.sweep import THESIS_SWEEPS, sweep
 from hybridpm.tracking import (
     live_step,
-    pose_gap,
-    rotation_angle,
     track_forward_kinematics,
 )
 
@@ -199,7 +197,7 @@ def test_a_path_beyond_a_fold_stops_at_the_first_kind_singularity():
     assert res.event_index == 10
     assert 9.45 < res.event_position < 9.5
     assert "singularity of the first kind" in res.message
-    assert pose_gap(res.last_pose, singular, L) < 5e-3 * L
+    assert pose_distance(res.last_pose, singular, L) < 5e-3 * L
     assert res.ok[:10].all() and not res.ok[10:].any()
     assert np.isnan(res.poses[10:]).all() and np.isnan(res.conditioning[10:]).all()
     assert_solves(DEFAULT, res.poses[:10], path[:10])
@@ -467,14 +465,16 @@ def test_a_sweep_starting_away_from_its_first_sample_gets_there_first():
 # ---------------------------------------------------------------- pose gaps
 
 
-def test_rotation_angle_agrees_with_pose_distance_and_resolves_tiny_angles():
+def test_rotation_angle_resolves_tiny_angles():
     a = random_poses(DEFAULT, 50, seed=1)
-    b = random_poses(DEFAULT, 50, seed=2)
-    np.testing.assert_allclose(pose_gap(a, b, L), pose_distance(a, b, L), rtol=1e-9)
     tiny = a.copy()
     tiny[:, 5] += 1e-10
     # A pure yaw increment, whatever the pose, is a rotation by the same angle.
     np.testing.assert_allclose(rotation_angle(a, tiny), 1e-10, rtol=1e-5)
+    b = random_poses(DEFAULT, 50, seed=2)
+    R = np.einsum("nji,njk->nik", rotation_matrix(a), rotation_matrix(b))
+    trace_angle = np.arccos(np.clip((np.trace(R, axis1=1, axis2=2) - 1) / 2, -1, 1))
+    np.testing.assert_allclose(rotation_angle(a, b), trace_angle, atol=1e-7)
 
 
 # ---------------------------------------------------------------- bad inputs
