@@ -523,32 +523,8 @@ class WorkspacePanel:
     def _publish(self, args, result: WorkspaceResult) -> None:
         s = self.session
         self.result = result
-        scene = s.client.scene
-        cell = float(np.min(result.workspace.cell)) if len(result.points) else 1.0
         with s.client.atomic():
-            self.surface = scene.add_mesh_simple(
-                "/workspace/surface",
-                result.vertices.astype(np.float32),
-                result.faces.astype(np.uint32),
-                color=SURFACE_COLOR,
-                opacity=SURFACE_OPACITY,
-                side="double",
-                cast_shadow=False,
-                receive_shadow=False,
-            )
-            z = result.points[:, 2]
-            span = np.ptp(z) if len(z) else 0.0
-            t = (z - z.min()) / span if span > 0 else np.zeros_like(z)
-            colors = (LOW_COLOR + t[:, None] * (HIGH_COLOR - LOW_COLOR)).astype(np.uint8)
-            self.cloud = scene.add_point_cloud(
-                "/workspace/points",
-                result.points.astype(np.float32),
-                colors.reshape(-1, 3),
-                point_size=POINT_SIZE * cell,
-                point_shape="circle",
-                precision="float32",
-            )
-            self._apply_visibility()
+            self._draw(result)
             self.summary.content = describe_workspace(result)
             self._show_stale()
             self.progress.value = 100.0
@@ -560,6 +536,39 @@ class WorkspacePanel:
             f"Workspace: volume {ws.volume / MM3_PER_M3:.4g} m³ ± {ws.volume_error / MM3_PER_M3:.2g}"
             f" m³ ({len(ws.axes[0])}³ grid, {result.seconds:.2f} s)"
         )
+
+    def _draw(self, result: WorkspaceResult) -> None:
+        """Replace the drawn surface and points (none for an empty workspace)."""
+        if not len(result.points):
+            for node in (self.surface, self.cloud):
+                if node is not None:
+                    node.remove()
+            self.surface = self.cloud = None
+            return
+        scene = self.session.client.scene
+        self.surface = scene.add_mesh_simple(
+            "/workspace/surface",
+            result.vertices.astype(np.float32),
+            result.faces.astype(np.uint32),
+            color=SURFACE_COLOR,
+            opacity=SURFACE_OPACITY,
+            side="double",
+            cast_shadow=False,
+            receive_shadow=False,
+        )
+        z = result.points[:, 2]
+        span = np.ptp(z)
+        t = (z - z.min()) / span if span > 0 else np.zeros_like(z)
+        colors = (LOW_COLOR + t[:, None] * (HIGH_COLOR - LOW_COLOR)).astype(np.uint8)
+        self.cloud = scene.add_point_cloud(
+            "/workspace/points",
+            result.points.astype(np.float32),
+            colors,
+            point_size=POINT_SIZE * float(np.min(result.workspace.cell)),
+            point_shape="circle",
+            precision="float32",
+        )
+        self._apply_visibility()
 
     def _job_failed(self, args, exc: Exception) -> None:
         self.progress.visible = False

@@ -202,6 +202,23 @@ def test_every_point_of_the_cloud_passes_the_limits_and_the_surface_encloses_the
     np.testing.assert_array_equal(panel.surface.vertices, result.vertices.astype(np.float32))
 
 
+def test_an_empty_workspace_says_so_and_draws_nothing(session):
+    panel = session.workspace_panel
+    panel.resolution.value = FAST
+    # Tilted beyond the spherical joints' cone: nothing is reachable.
+    tilted = np.array([0.0, 0.0, 2000.0, math.radians(80.0), 0.0, 0.0])
+    session.set_pose(tilted, sliders=True)
+    compute(panel)
+    assert constant_orientation_workspace(DEFAULT, tilted[3:], int(FAST)).volume == 0.0
+    assert panel.result.workspace.volume == 0.0 and len(panel.result.points) == 0
+    assert panel.surface is None and panel.cloud is None
+    assert "no position is reachable" in panel.summary.content
+    assert panel.progress.value == 100.0
+    session.set_pose(DEFAULT.reset_pose, sliders=True)
+    compute(panel)
+    assert panel.surface is not None and panel.cloud is not None
+
+
 def test_show_and_draw_choices_set_the_nodes_visibility(session):
     panel = session.workspace_panel
     if panel.result is None:
