@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 from browser import CHROMIUM, CHROMIUM_ARGS, open_page, open_tab, wait_for
 from conftest import DEFAULT, reachable_poses
-from hypothesis import HealthCheck, given, settings
+from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy import ndimage
 from viser.transforms import SO3
@@ -312,9 +312,7 @@ def pose_covariance_by_finite_differences(design, pose, motor_sigma, piston_sigm
     return (B @ B.T)[:3, :3]
 
 
-@settings(
-    max_examples=10, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
-)
+@settings(max_examples=10, deadline=None)
 @given(pose=reachable_poses())
 def test_the_drawn_ellipsoid_is_the_error_covariance_at_the_platform(session, pose):
     panel = session.workspace_panel
