@@ -800,7 +800,9 @@ def design_study(
     inner_radii, outer_radii : sequences of float
         Radii to combine; pairs with outer <= inner are skipped.
     workers : int, optional
-        Processes to use (default: the CPU count); 1 runs in this process.
+        Processes to use (default: the CPU count); 1 runs in this process.  Workers are
+        spawned, so a script that calls this must keep its top-level work under
+        ``if __name__ == "__main__":``.
     progress : callable(done, total), optional
         Called after each design.
 

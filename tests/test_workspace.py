@@ -121,15 +121,20 @@ def test_boundary_points_just_inside_pass_and_just_outside_fail(tilted):
     assert np.all(ws.surface >= lo - 1e-9) and np.all(ws.surface <= hi + 1e-9)
 
 
-def test_every_reachable_node_lies_in_the_search_box():
+@pytest.mark.parametrize(
+    "design",
+    [IMIDAS, Design(1500, 2000, 4000, platform_inner_radius=700, platform_outer_radius=1200)],
+    ids=["imidas", "smaller-platform"],
+)
+def test_every_reachable_pose_lies_in_the_search_box(design):
     # The box is derived from leg lengths and cones; any reachable pose found at random
     # must lie inside it.
     rng = np.random.default_rng(2)
     rpy = np.array([0.3, 0.2, -0.4])
     pts = rng.uniform(-6000, 6000, (200000, 3)) * [1, 1, 0.5] + [0, 0, 3000]
     poses = np.concatenate([pts, np.broadcast_to(rpy, pts.shape)], axis=1)
-    ok = check_limits(IMIDAS, poses).ok
-    box = search_box(IMIDAS, rpy)
+    ok = check_limits(design, poses).ok
+    box = search_box(design, rpy)
     assert ok.sum() > 100
     assert np.all((pts[ok] >= box[:, 0]) & (pts[ok] <= box[:, 1]))
 
