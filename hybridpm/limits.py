@@ -283,17 +283,12 @@ class _Bounds:
         self.contact2 = (2.0 * leg_radius) ** 2
 
 
-def _joints_chunk(design: Design, lim: _Bounds, R: np.ndarray, t: np.ndarray) -> np.ndarray:
-    """Lean check of every limit but interference for one chunk."""
-    dx, dy, dz = _leg_components(design, R, t)
-    len2 = dx * dx
-    len2 += dy * dy
-    len2 += dz * dz
-    ok = ~np.any((len2 < lim.len2_lo) | (len2 > lim.len2_hi), axis=0)
-    # The angle checks only for the poses whose leg lengths fit, often under half.
-    idx = np.flatnonzero(ok)
-    dx, dy, dz, len2 = dx[:, idx], dy[:, idx], dz[:, idx], len2[:, idx]
-    normal = R[:, 2] if R.ndim == 2 else R[idx, :, 2].T[:, None, :]
+def _lengths_ok(lim: _Bounds, len2: np.ndarray) -> np.ndarray:
+    return ~np.any((len2 < lim.len2_lo) | (len2 > lim.len2_hi), axis=0)
+
+
+def _angles_ok(lim: _Bounds, dx, dy, dz, len2, normal) -> np.ndarray:
+    """Lean U-joint, spherical-joint and motor checks on leg components (6, m)."""
     length = np.sqrt(len2)
     radial = dx * lim.radial[0] + dy * lim.radial[1]
     bad = radial < lim.cos_u_lo * length
@@ -304,7 +299,20 @@ def _joints_chunk(design: Design, lim: _Bounds, R: np.ndarray, t: np.ndarray) ->
         m = MOTOR_LEGS
         theta = np.arctan2(dz[m], dx[m] * lim.tangent[0] + dy[m] * lim.tangent[1])
         bad[m] |= (theta < lim.motor_lo) | (theta > lim.motor_hi)
-    ok[idx] = ~np.any(bad, axis=0)
+    return ~np.any(bad, axis=0)
+
+
+def _joints_chunk(design: Design, lim: _Bounds, R: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Lean check of every limit but interference for one chunk."""
+    dx, dy, dz = _leg_components(design, R, t)
+    len2 = dx * dx
+    len2 += dy * dy
+    len2 += dz * dz
+    ok = _lengths_ok(lim, len2)
+    # The angle checks only for the poses whose leg lengths fit, often under half.
+    idx = np.flatnonzero(ok)
+    normal = R[:, 2] if R.ndim == 2 else R[idx, :, 2].T[:, None, :]
+    ok[idx] = _angles_ok(lim, dx[:, idx], dy[:, idx], dz[:, idx], len2[:, idx], normal)
     return ok
 
 
@@ -318,12 +326,24 @@ def _clear_chunk(design: Design, lim: _Bounds, R: np.ndarray, t: np.ndarray) -> 
     return clear
 
 
-def _lean(design: Design, radius: float, rotations, t: np.ndarray) -> np.ndarray:
-    """Lean verdicts for positions t (n, 3); ``rotations(index)`` gives R for those rows.
+def _clear_survivors(
+    design: Design, lim: _Bounds, rotations, t: np.ndarray, ok: np.ndarray
+) -> None:
+    """Interference, the costly check, on the poses still ``ok`` (in place), gathered
+    into full chunks; ``rotations(index)`` gives R for those rows of t (n, 3)."""
+    if lim.contact2 <= 0.0:
+        return
+    idx = np.flatnonzero(ok)
 
-    Interference, the costly check, runs last and only on the poses that pass all the
-    others, gathered into full chunks.
-    """
+    def clear(rows: slice) -> None:
+        sel = idx[rows]
+        ok[sel] = _clear_chunk(design, lim, rotations(sel), t[sel])
+
+    for_chunks(clear, idx.size, _CHUNK)
+
+
+def _lean(design: Design, radius: float, rotations, t: np.ndarray) -> np.ndarray:
+    """Lean verdicts for positions t (n, 3); ``rotations(index)`` gives R for those rows."""
     lim = _Bounds(design, radius)
     ok = np.empty(t.shape[0], dtype=bool)
 
@@ -331,14 +351,7 @@ def _lean(design: Design, radius: float, rotations, t: np.ndarray) -> np.ndarray
         ok[rows] = _joints_chunk(design, lim, rotations(rows), t[rows])
 
     for_chunks(joints, t.shape[0], _CHUNK)
-    if lim.contact2 > 0.0:
-        idx = np.flatnonzero(ok)
-
-        def clear(rows: slice) -> None:
-            sel = idx[rows]
-            ok[sel] = _clear_chunk(design, lim, rotations(sel), t[sel])
-
-        for_chunks(clear, idx.size, _CHUNK)
+    _clear_survivors(design, lim, rotations, t, ok)
     return ok
 
 
@@ -358,6 +371,13 @@ def reachable_mask(
     out = _lean(design, radius, lambda rows: rotation_matrix(safe[rows]), safe[:, :3])
     out &= finite
     return bool(out[0]) if single else out
+
+
+def _fixed_rotation(orientation) -> np.ndarray:
+    rpy = np.asarray(orientation, dtype=float)
+    if rpy.shape != (3,) or not np.all(np.isfinite(rpy)):
+        raise ValueError(f"orientation must be 3 finite angles, got {orientation!r}")
+    return rotation_matrix(np.concatenate([[0.0, 0.0, 0.0], rpy]))
 
 
 def reachable_positions(
@@ -385,13 +405,79 @@ def reachable_positions(
     radius = _leg_radius(design, leg_radius)
     if stewart:
         design = stewart_counterpart(design)
-    rpy = np.asarray(orientation, dtype=float)
-    if rpy.shape != (3,) or not np.all(np.isfinite(rpy)):
-        raise ValueError(f"orientation must be 3 finite angles, got {orientation!r}")
+    R = _fixed_rotation(orientation)
     pts, single = as_batch(positions, 3, "positions")
     finite = np.all(np.isfinite(pts), axis=1)
     safe = np.where(finite[:, None], pts, 0.0)
-    R = rotation_matrix(np.concatenate([[0.0, 0.0, 0.0], rpy]))
     out = _lean(design, radius, lambda rows: R, safe)
     out &= finite
     return bool(out[0]) if single else out
+
+
+def reachable_grid(
+    design: Design,
+    orientation,
+    axes,
+    leg_radius: float | None = None,
+    *,
+    stewart: bool = False,
+) -> np.ndarray:
+    """:func:`reachable_positions` on the grid of positions axes[0] x axes[1] x axes[2].
+
+    Parameters
+    ----------
+    orientation : array (3,)
+        (roll, pitch, yaw) in radians.
+    axes : three 1-D arrays (n0,), (n1,), (n2,)
+        Finite x, y and z coordinates of the grid nodes.
+
+    Returns
+    -------
+    array (n0, n1, n2) of bool
+
+    Each component of a leg vector depends on one coordinate only, so the leg lengths of
+    the whole grid are sums of per-axis squares, evaluated in the same order as the
+    point-wise path and so with the same verdicts.
+    """
+    radius = _leg_radius(design, leg_radius)
+    if stewart:
+        design = stewart_counterpart(design)
+    R = _fixed_rotation(orientation)
+    coords = [np.asarray(a, dtype=float) for a in axes]
+    if len(coords) != 3 or any(c.ndim != 1 or not np.all(np.isfinite(c)) for c in coords):
+        raise ValueError("axes must be three 1-D arrays of finite coordinates")
+    shape = tuple(c.size for c in coords)
+    lim = _Bounds(design, radius)
+    # Leg components at every coordinate, (6, n_k): the constant part plus the coordinate,
+    # as in _leg_components.
+    p, B = design.platform_points, design.base_points
+    comp = [
+        (p[:, 0:1] * R[k, 0] + p[:, 1:2] * R[k, 1] - B[:, k : k + 1]) + coords[k][None, :]
+        for k in range(3)
+    ]
+    sq = [c * c for c in comp]
+    ok = np.empty(shape, dtype=bool)
+    rows = max(1, _CHUNK * 8 // max(1, shape[1] * shape[2]))
+
+    def joints(sl: slice) -> None:
+        len2 = sq[0][:, sl, None, None] + sq[1][:, None, :, None]
+        len2 = len2 + sq[2][:, None, None, :]
+        block = len2.shape[1:]
+        len2 = len2.reshape(6, -1)
+        fit = _lengths_ok(lim, len2)
+        idx = np.flatnonzero(fit)
+        i, j, k = np.unravel_index(idx, block)
+        d = (comp[0][:, sl][:, i], comp[1][:, j], comp[2][:, k])
+        fit[idx] = _angles_ok(lim, *d, len2[:, idx], R[:, 2])
+        ok[sl] = fit.reshape(block)
+
+    for_chunks(joints, shape[0], rows)
+    flat = ok.reshape(-1)
+    if lim.contact2 > 0.0 and flat.any():
+        idx = np.flatnonzero(flat)
+        i, j, k = np.unravel_index(idx, shape)
+        t = np.stack([coords[0][i], coords[1][j], coords[2][k]], axis=1)
+        sub = np.ones(idx.size, dtype=bool)
+        _clear_survivors(design, lim, lambda sel: R, t, sub)
+        flat[idx] = sub
+    return ok

@@ -33,7 +33,7 @@ import numpy as np
 from .design import MOTOR_LEGS, PISTON_LEGS, Design
 from .jacobian import conditioning, forward_jacobian
 from .kinematics import leg_vectors
-from .limits import reachable_mask, reachable_positions, stewart_counterpart
+from .limits import reachable_grid, reachable_mask, reachable_positions, stewart_counterpart
 from .pose import as_batch, euler_from_matrix, rotation_matrix
 
 #: Default actuator errors (1 sigma): 0.01 degree on a motor, 0.01 length unit on a piston.
@@ -198,12 +198,15 @@ def constant_orientation_workspace(
     def check(points: np.ndarray) -> np.ndarray:
         return reachable_positions(design, rpy, points, leg_radius, stewart=stewart)
 
+    def grid(axes: tuple) -> np.ndarray:
+        return reachable_grid(design, rpy, axes, leg_radius, stewart=stewart)
+
     if np.any(box[:, 0] >= box[:, 1]):
         if progress:
             progress(1, 1)
         nothing = np.zeros((n, n, n), dtype=bool)
         return _empty(rpy, tuple(np.full(n, np.nan) for _ in range(3)), nothing, box)
-    fine = _columns(box, n, check, progress)
+    fine = _columns(box, n, check, grid, progress)
     if not fine.inside.any():
         return _empty(rpy, fine.axes, fine.inside, box)
     volume = fine.volume
@@ -213,7 +216,7 @@ def constant_orientation_workspace(
     # of the cells' midpoint-rule error indicators h^2/8 |second differences| (the errors
     # at the kinks of the column lengths, summed as if of random sign), plus the
     # bisection tolerance.
-    coarse = [_columns(box, max(2, n // k), check, None).volume for k in (2, 3)]
+    coarse = [_columns(box, max(2, n // k), check, grid, None).volume for k in (2, 3)]
     area = fine.h[0] * fine.h[1]
     L = np.pad(fine.lengths, 1)
     centre = 2.0 * L[1:-1, 1:-1]
@@ -246,18 +249,18 @@ class _Columns(NamedTuple):
     volume: float
 
 
-def _columns(box: np.ndarray, n: int, check, progress: Progress | None) -> _Columns:
-    """Grid of n**3 cell centres of ``box``, its verdicts and refined z grid lines."""
+def _columns(box: np.ndarray, n: int, check, grid, progress: Progress | None) -> _Columns:
+    """Grid of n**3 cell centres of ``box``, its verdicts and refined z grid lines.
+
+    ``check(points)`` and ``grid(axes)`` give the verdicts at points (M, 3) and on a grid.
+    """
     h = (box[:, 1] - box[:, 0]) / n
     axes = tuple(box[k, 0] + (np.arange(n) + 0.5) * h[k] for k in range(3))
     inside = np.empty((n, n, n), dtype=bool)
-    yz = np.stack(np.meshgrid(axes[1], axes[2], indexing="ij"), axis=-1).reshape(-1, 2)
-    # Slabs of constant x keep the point arrays small and give the progress steps.
+    # Slabs of constant x give the progress steps.
     slab = max(1, n // 16)
     for start in range(0, n, slab):
-        xs = axes[0][start : start + slab]
-        pts = np.concatenate([np.repeat(xs, len(yz))[:, None], np.tile(yz, (len(xs), 1))], axis=1)
-        inside[start : start + slab] = check(pts).reshape(len(xs), n, n)
+        inside[start : start + slab] = grid((axes[0][start : start + slab], axes[1], axes[2]))
         if progress:
             progress(min(start + slab, n), n)
     lower, upper = _column_ends(inside, axes, box, h, check)

@@ -14,6 +14,7 @@ from hybridpm.limits import (
     check_limits,
     default_leg_radius,
     leg_clearances,
+    reachable_grid,
     reachable_mask,
     reachable_positions,
     segment_distance,
@@ -220,3 +221,15 @@ def test_non_congruent_platform_is_handled():
     d = Design(1000, 1500, 2000, platform_inner_radius=400, platform_outer_radius=700)
     poses = _random_poses(5000, seed=9, design=d)
     assert np.array_equal(reachable_mask(d, poses), check_limits(d, poses).ok)
+
+
+def test_grid_path_agrees_with_point_path():
+    axes = [np.linspace(-4000, 4000, 23), np.linspace(-3500, 3900, 19), np.linspace(0, 6000, 17)]
+    pts = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+    for rpy, radius in (([0.2, -0.1, 0.7], None), ([0, 0, 0], 150.0), ([0.1, 0.3, -1.0], 0.0)):
+        grid = reachable_grid(IMIDAS, rpy, axes, radius)
+        assert grid.shape == (23, 19, 17)
+        assert np.array_equal(grid.reshape(-1), reachable_positions(IMIDAS, rpy, pts, radius))
+        assert grid.any() and not grid.all()
+    with pytest.raises(ValueError, match="axes"):
+        reachable_grid(IMIDAS, [0, 0, 0], [np.zeros(3), np.zeros(3)])
