@@ -15,7 +15,7 @@ import time
 import numpy as np
 
 from hybridpm import Design, reachability
-from hybridpm.limits import check_limits, reachable_mask, reachable_positions
+from hybridpm.limits import check_limits, reachable_grid, reachable_mask, reachable_positions
 from hybridpm.workspace import constant_orientation_workspace
 
 DEFAULT = Design(1000.0, 1500.0, 2000.0)
@@ -55,6 +55,8 @@ def main() -> None:
     fixed = np.concatenate([poses[:, :3], np.broadcast_to(rpy, (n, 3))], axis=1)
     m = 200_000  # the detailed path keeps every value for its messages: a smaller batch
     t_pos = best_of(lambda: reachable_positions(DEFAULT, rpy, poses[:, :3]))
+    axes = [np.linspace(-1.3 * s, 1.3 * s, 100)] * 2 + [np.linspace(0.25 * s, 1.5 * s, 100)]
+    t_grid = best_of(lambda: reachable_grid(DEFAULT, rpy, axes))
     t_mask = best_of(lambda: reachable_mask(DEFAULT, poses))
     t_detail = best_of(lambda: check_limits(DEFAULT, poses[:m]), repeat=2) * n / m
     t_core = best_of(lambda: reachability(DEFAULT, poses[:m]), repeat=2) * n / m
@@ -65,6 +67,9 @@ def main() -> None:
     rate = lambda t: n / t / 1e6  # noqa: E731
     print(
         f"lean check, one orientation:  {rate(t_pos):6.2f} million poses/s ({t_detail / t_pos:.1f}x the detailed path)"
+    )
+    print(
+        f"lean check, 100^3 grid:       {rate(t_grid):6.2f} million poses/s ({t_detail / t_grid:.1f}x the detailed path)"
     )
     print(
         f"lean check, any poses:        {rate(t_mask):6.2f} million poses/s ({t_detail / t_mask:.1f}x the detailed path)"
