@@ -9,10 +9,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import pytest
 from browser import (
-    CHROMIUM,
-    CHROMIUM_ARGS,
     number_box,
     open_page,
     open_tab,
@@ -22,34 +19,9 @@ from browser import (
 )
 from viser.transforms import SO3
 
-from app.server import HybridApp
 from hybridpm import Design, inverse_kinematics
 from hybridpm.ikd import format_ikd, parse_ikd
 from hybridpm.pose import platform_anchors
-
-playwright_api = pytest.importorskip("playwright.sync_api")
-
-
-@pytest.fixture(scope="module")
-def app():
-    server = HybridApp(port=0)
-    yield server
-    server.stop()
-
-
-@pytest.fixture(scope="module")
-def browser(tmp_path_factory):
-    with playwright_api.sync_playwright() as p:
-        context = p.chromium.launch_persistent_context(
-            str(tmp_path_factory.mktemp("chromium-profile")),
-            executable_path=CHROMIUM,
-            args=CHROMIUM_ARGS,
-            headless=True,
-            viewport={"width": 1400, "height": 900},
-            accept_downloads=True,
-        )
-        yield context
-        context.close()
 
 
 def readout(page, label: str) -> float:

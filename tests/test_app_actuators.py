@@ -17,8 +17,6 @@ import numpy as np
 import pytest
 import viser.transforms as vtf
 from browser import (
-    CHROMIUM,
-    CHROMIUM_ARGS,
     number_box,
     open_page,
     open_tab,
@@ -28,37 +26,13 @@ from browser import (
 
 from app.panel_replay import MAX_BYTES
 from app.panel_singularity import NEAR
-from app.server import HybridApp
 from app.throttle import Throttle
 from hybridpm import Design, constraint_jacobians, inverse_kinematics, reachability
 from hybridpm.design import BRANCH_ANGLES
 from hybridpm.forward import assembly_modes
 from hybridpm.ikd import IKDError, format_ikd, read_ikd, sample_rows
 
-playwright_api = pytest.importorskip("playwright.sync_api")
-
 DEFAULT = Design(1000.0, 1500.0, 2000.0)
-
-
-@pytest.fixture(scope="module")
-def app():
-    server = HybridApp(port=0)
-    yield server
-    server.stop()
-
-
-@pytest.fixture(scope="module")
-def browser(tmp_path_factory):
-    with playwright_api.sync_playwright() as p:
-        context = p.chromium.launch_persistent_context(
-            str(tmp_path_factory.mktemp("chromium-profile")),
-            executable_path=CHROMIUM,
-            args=CHROMIUM_ARGS,
-            headless=True,
-            viewport={"width": 1400, "height": 900},
-        )
-        yield context
-        context.close()
 
 
 @pytest.fixture(scope="module")

@@ -12,22 +12,19 @@ from io import BytesIO
 
 import numpy as np
 import pytest
-from browser import CHROMIUM, CHROMIUM_ARGS, number_box, open_page, open_tab, set_number, wait_for
+from browser import number_box, open_page, open_tab, set_number, wait_for
 from conftest import DEFAULT, reachable_poses
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from app.panel_dynamics import MAX_SAMPLES, live_efforts
 from app.panel_synthesis import MAX_LISTED
-from app.server import HybridApp
 from hybridpm import reachability
 from hybridpm.dynamics import inverse_dynamics
 from hybridpm.massprops import MassProperties
 from hybridpm.statics import holding_efforts
 from hybridpm.synthesis import PLATFORM_SHAPES, enumerate_structures, synthesize, violations
 from hybridpm.trajectory import circle, from_samples, hold, quintic, sine
-
-playwright_api = pytest.importorskip("playwright.sync_api")
 
 GRAVITY = 9.81
 #: Mass inputs of the comparisons, by field of the panel (kg, mm, kg m^2); see core_massprops.
@@ -51,27 +48,6 @@ def core_massprops(platform=80.0, payload=5.0, offset=(10.0, -20.0, 50.0), inert
         motor_inertia=inertia,
         rod_mass=rod,
     )
-
-
-@pytest.fixture(scope="module")
-def app():
-    server = HybridApp(port=0)
-    yield server
-    server.stop()
-
-
-@pytest.fixture(scope="module")
-def browser(tmp_path_factory):
-    with playwright_api.sync_playwright() as p:
-        context = p.chromium.launch_persistent_context(
-            str(tmp_path_factory.mktemp("chromium-profile")),
-            executable_path=CHROMIUM,
-            args=CHROMIUM_ARGS,
-            headless=True,
-            viewport={"width": 1400, "height": 900},
-        )
-        yield context
-        context.close()
 
 
 @pytest.fixture(scope="module")

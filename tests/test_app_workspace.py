@@ -14,7 +14,7 @@ from collections import Counter
 
 import numpy as np
 import pytest
-from browser import CHROMIUM, CHROMIUM_ARGS, open_page, open_tab, wait_for
+from browser import open_page, open_tab, wait_for
 from conftest import DEFAULT, reachable_poses
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -28,36 +28,12 @@ from app.panel_workspace import (
     boundary_surface,
     exaggeration,
 )
-from app.server import HybridApp
 from hybridpm import inverse_kinematics
 from hybridpm.limits import check_limits
 from hybridpm.workspace import constant_orientation_workspace, error_ellipsoid, yaw_range
 
-playwright_api = pytest.importorskip("playwright.sync_api")
-
 #: The lowest resolution offered: the fastest workspace.
 FAST = "24"
-
-
-@pytest.fixture(scope="module")
-def app():
-    server = HybridApp(port=0)
-    yield server
-    server.stop()
-
-
-@pytest.fixture(scope="module")
-def browser(tmp_path_factory):
-    with playwright_api.sync_playwright() as p:
-        context = p.chromium.launch_persistent_context(
-            str(tmp_path_factory.mktemp("chromium-profile")),
-            executable_path=CHROMIUM,
-            args=CHROMIUM_ARGS,
-            headless=True,
-            viewport={"width": 1400, "height": 900},
-        )
-        yield context
-        context.close()
 
 
 @pytest.fixture(scope="module")
