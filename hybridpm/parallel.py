@@ -17,6 +17,15 @@ _POOL: ThreadPoolExecutor | None = None
 _BLAS: ThreadpoolController | None = None
 
 
+def _forget_pool() -> None:
+    # A forked child inherits the pool object but not its threads: start afresh there.
+    global _POOL, _BLAS
+    _POOL = _BLAS = None
+
+
+os.register_at_fork(after_in_child=_forget_pool)
+
+
 def _pool() -> ThreadPoolExecutor:
     global _POOL
     if _POOL is None:
