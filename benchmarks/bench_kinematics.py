@@ -65,12 +65,22 @@ def main() -> None:
         f"({res.converged.mean():.2%} converged, {res.iterations.mean():.2f} iterations)"
     )
 
-    lat = []
-    for i in range(2000):
-        t0 = time.perf_counter()
-        forward_kinematics(DESIGN, act[i], guess[i])
-        lat.append(time.perf_counter() - t0)
-    print(f"one warm-started FK solve: median {np.median(lat) * 1e6:.0f} us, p95 {np.percentile(lat, 95) * 1e6:.0f} us")
+    # Warm start: the solution of the previous sample of a smooth path (a slider step of
+    # about 1 mm and 0.05 degree), as in the live app; and a start 2% away, for reference.
+    steps = fk_poses[:2000] + rng.normal(size=(2000, 6)) * [1.0, 1.0, 1.0, 1e-3, 1e-3, 1e-3]
+    steps_act = inverse_kinematics(DESIGN, steps)
+    for name, acts, starts in (
+        ("warm-started (previous path sample)", steps_act, fk_poses),
+        ("started 2% away", act, guess),
+    ):
+        lat = []
+        for i in range(2000):
+            t0 = time.perf_counter()
+            forward_kinematics(DESIGN, acts[i], starts[i])
+            lat.append(time.perf_counter() - t0)
+        print(
+            f"one FK solve, {name}: median {np.median(lat) * 1e6:.0f} us, p95 {np.percentile(lat, 95) * 1e6:.0f} us"
+        )
 
     n_sp = 500
     t0 = time.perf_counter()

@@ -13,6 +13,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.linalg.lapack import dgesv, dgetrf
 
 from .design import ACTUATOR_LEGS, BRANCH_ANGLES, MOTOR_LEGS, Design
 from .jacobian import (
@@ -32,6 +33,7 @@ from .pose import _euler_rate, as_batch, pose_distance, wrap_angle
 #: Residual tolerance of a converged solve, relative to the characteristic length.
 RESIDUAL_TOL = 1e-12
 MAX_ITERATIONS = 50
+_ROWS = np.arange(6)
 #: Largest Newton step, in characteristic lengths and in radians, to stay in the basin.
 _MAX_STEP = 0.5
 
@@ -71,9 +73,10 @@ def home_guess(design: Design, actuators: np.ndarray) -> np.ndarray:
 
 def _validate_actuators(design: Design, actuators) -> tuple[np.ndarray, bool]:
     act, single = as_batch(actuators, 6, "actuators")
-    if not np.all(np.isfinite(act)):
+    # Array methods: np.all / np.any cost several microseconds more, on the live path.
+    if not np.isfinite(act).all():
         raise ValueError("actuators must be finite")
-    if np.any(act[:, 3:] <= 0):
+    if (act[:, 3:] <= 0).any():
         raise ValueError("piston lengths must be positive")
     return act, single
 
@@ -108,9 +111,10 @@ def forward_kinematics(
         start = home_guess(design, act)
     else:
         start, _ = as_batch(guess, 6, "guess")
-        if not np.all(np.isfinite(start)):
+        if not np.isfinite(start).all():
             raise ValueError("guess must be finite")
-        start = np.broadcast_to(start, act.shape).copy()
+        if start.shape != act.shape:
+            start = np.broadcast_to(start, act.shape)
     if all_modes:
         if act.shape[0] != 1:
             raise ValueError("all_modes takes one actuator vector")
@@ -187,77 +191,75 @@ def _newton_one(
         st, ct, sb, cb = math.sin(theta), math.cos(theta), math.sin(beta), math.cos(beta)
         normals.append((-sb * st, cb * st, ct))
         inplane.append((sb * ct, -cb * ct, st))
-    points = design.platform_points[ACTUATOR_LEGS].tolist()
-    base = design.base_points[ACTUATOR_LEGS].tolist()
+    if "fk_legs" not in design._cache:
+        p, b = design.platform_points[ACTUATOR_LEGS], design.base_points[ACTUATOR_LEGS]
+        design._cache["fk_legs"] = list(
+            zip(p[:, 0].tolist(), p[:, 1].tolist(), b.tolist(), strict=True)
+        )
+    legs = design._cache["fk_legs"]  # platform anchors have z' = 0
     pose = start.tolist()
     iterations, residual = 0, math.inf
     for it in range(max_iterations + 1):
         x, y, z, roll, pitch, yaw = pose
         cr, sr, cp, sp = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch)
         cy, sy = math.cos(yaw), math.sin(yaw)
-        r00, r01, r10, r11, r20, r21 = (
-            cy * cp,
-            cy * sp * sr - sy * cr,
-            sy * cp,
-            sy * sp * sr + cy * cr,
-            -sp,
-            cp * sr,
-        )
-        rows, f, motor_anchor = [], [], []
-        for k in range(6):
-            px, py = points[k][0], points[k][1]  # platform anchors have z' = 0
+        r00, r01, r10, r11 = cy * cp, cy * sp * sr - sy * cr, sy * cp, sy * sp * sr + cy * cr
+        r20, r21 = -sp, cp * sr
+        # Rows of J_x: the direction d and the moment arm x d of every leg.
+        dirs, moments, f = [], [], []
+        for k, (px, py, b) in enumerate(legs):
             ax, ay, az = r00 * px + r01 * py, r10 * px + r11 * py, r20 * px + r21 * py
             if k < 3:
                 d = normals[k]
-                motor_anchor.append((ax + x, ay + y, az + z))
                 f.append((ax + x) * d[0] + (ay + y) * d[1] + (az + z) * d[2])
             else:
-                lx, ly, lz = ax + x - base[k][0], ay + y - base[k][1], az + z - base[k][2]
+                lx, ly, lz = ax + x - b[0], ay + y - b[1], az + z - b[2]
                 dist = math.sqrt(lx * lx + ly * ly + lz * lz)
                 d = (lx / dist, ly / dist, lz / dist)
                 f.append(dist - pistons[k - 3])
-            rows.append(
-                [
-                    d[0],
-                    d[1],
-                    d[2],
-                    ay * d[2] - az * d[1],
-                    az * d[0] - ax * d[2],
-                    ax * d[1] - ay * d[0],
-                ]
-            )
+            dirs.append(d)
+            moments.append((ay * d[2] - az * d[1], az * d[0] - ax * d[2], ax * d[1] - ay * d[0]))
         residual = max(map(abs, f))
         if not residual > tol or it == max_iterations:
             break
         # Columns of the Euler angles: omega = E rates with E = [Rz Ry x, Rz y, z].
-        e0, e1 = (cy * cp, sy * cp, -sp), (-sy, cy, 0.0)
-        jac = [
-            r[:3] + [r[3] * e0[0] + r[4] * e0[1] + r[5] * e0[2], r[3] * e1[0] + r[4] * e1[1], r[5]]
-            for r in rows
-        ]
-        step = _newton_step(np.array(jac)[None], np.array(f)[None])[0].tolist()
+        jac = np.array(
+            [
+                (*d, m[0] * cy * cp + m[1] * sy * cp - m[2] * sp, m[1] * cy - m[0] * sy, m[2])
+                for d, m in zip(dirs, moments, strict=True)
+            ]
+        )
+        # LAPACK directly: numpy.linalg.solve's wrapper costs five times the solve here.
+        _, _, step, info = dgesv(jac, f)
+        step = (step if info == 0 else _newton_step(jac[None], np.array(f)[None])[0]).tolist()
         size = max(max(map(abs, step[:3])) / length, max(map(abs, step[3:])))
-        scale = min(1.0, _MAX_STEP / size) if size > 0 else 1.0
+        scale = -min(1.0, _MAX_STEP / size) if size > 0 else -1.0
         pose = [p + scale * s for p, s in zip(pose, step, strict=True)]
         iterations += 1
     status = "not converged"
-    if residual <= tol and all(math.isfinite(v) for v in pose):
+    if residual <= tol and all(map(math.isfinite, pose)):
+        x, y, z = pose[:3]
         jq = [
-            sum(a * w for a, w in zip(motor_anchor[k], inplane[k], strict=True)) for k in range(3)
+            (r00 * px + r01 * py + x) * w[0]
+            + (r10 * px + r11 * py + y) * w[1]
+            + (r20 * px + r21 * py + z) * w[2]
+            for (px, py, _), w in zip(legs[:3], inplane, strict=True)
         ]
-        jx = np.array(rows)
+        jx = np.concatenate([dirs, moments], axis=1)
         jx_h = jx.copy()
         jx_h[:, 3:] /= length
         # The common case decided without the batch machinery; the rest as in the batch.
+        lu, piv, _ = dgetrf(jx_h)
+        det = float(np.prod(np.diag(lu))) * (-1.0) ** int(np.count_nonzero(piv != _ROWS))
         regular = min(jq) >= SINGULARITY_TOL * length and surely_regular(
-            np.linalg.det(jx_h), float(np.sum(jx_h * jx_h)), SINGULARITY_TOL
+            det, float(np.einsum("ij,ij->", jx_h, jx_h)), SINGULARITY_TOL
         )
         status = "converged" if regular else str(_outcomes(jx[None], np.array(jq)[None], length)[0])
     if status != "converged":
         return FKResult(np.full(6, np.nan), False, iterations, residual, status)
-    out = np.array(pose)
-    out[3:] = wrap_angle(out[3:])
-    return FKResult(out, True, iterations, residual, status)
+    # Angles wrapped into [-pi, pi) as by wrap_angle.
+    angles = [(a + math.pi) % (2 * math.pi) - math.pi for a in pose[3:]]
+    return FKResult(np.array(pose[:3] + angles), True, iterations, residual, status)
 
 
 def _newton_step(jac: np.ndarray, f: np.ndarray) -> np.ndarray:
