@@ -7,9 +7,8 @@ per-sample Python loop over the same Newton-Euler function, is measured in the s
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
+from timing import best_of
 
 from hybridpm import Design
 from hybridpm.dynamics import inverse_dynamics, newton_euler
@@ -20,15 +19,6 @@ DESIGN = Design(1000.0, 1500.0, 2000.0)
 SAMPLES = 10_000
 LOOP_SAMPLES = 300
 TARGET = 50_000
-
-
-def best_of(fn, repeat: int = 5) -> float:
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
 
 
 def main() -> None:

@@ -11,6 +11,7 @@ import time
 
 import numpy as np
 from scipy.optimize import least_squares
+from timing import best_of
 
 from hybridpm import Design, forward_kinematics, inverse_kinematics, reachability
 from hybridpm.jacobian import LegState, constraint_residuals, motor_normals
@@ -26,15 +27,6 @@ def random_poses(n: int, seed: int = 0) -> np.ndarray:
     lo[2] = 0.7 * s
     poses = rng.uniform(lo, hi, (2 * n, 6))
     return poses[reachability(DESIGN, poses).ok][:n]
-
-
-def best_of(fn, repeat: int = 3) -> float:
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
 
 
 def scipy_solve(act: np.ndarray, guess: np.ndarray) -> np.ndarray:

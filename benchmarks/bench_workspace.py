@@ -10,9 +10,9 @@ The baseline is the detailed path (:func:`hybridpm.limits.check_limits`: the cor
 from __future__ import annotations
 
 import os
-import time
 
 import numpy as np
+from timing import best_of
 
 from hybridpm import Design, reachability
 from hybridpm.limits import check_limits, reachable_grid, reachable_mask, reachable_positions
@@ -20,15 +20,6 @@ from hybridpm.workspace import constant_orientation_workspace
 
 DEFAULT = Design(1000.0, 1500.0, 2000.0)
 IMIDAS = Design(1500.0, 2000.0, 4000.0)
-
-
-def best_of(fn, repeat: int = 3) -> float:
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
 
 
 def main() -> None:
