@@ -128,12 +128,13 @@ class ReplayPanel:
                 "deg": {"auto": True},
                 "mm": {"auto": True},
             }
+            # The first sample is shown before the file is announced as open.
+            self.show(0)
             summary = f"**{name}**: {len(self._times)} samples over {duration:.2f} s."
             self.info.content = "  \n".join([summary, *filter(None, notes)])
             s.say(f"Opened {name}: {len(self._times)} samples over {duration:.2f} s")
             for note in filter(None, notes):
                 s.say(note)
-            self.show(0)
         return True
 
     def _apply_construction(self, data: IKDData) -> str:
