@@ -8,8 +8,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from hybridpm import conditioning, constraint_jacobians
-from hybridpm.jacobian import SINGULARITY_CLASSES, SINGULARITY_TOL, singularity_codes
+from hybridpm import constraint_jacobians
+from hybridpm.jacobian import (
+    SINGULARITY_CLASSES,
+    SINGULARITY_TOL,
+    conditioning_from,
+    singularity_codes,
+)
 
 #: Inverse condition number below which the pose counts as near a singularity (warning).
 NEAR = 0.05
@@ -77,7 +82,7 @@ class SingularityReadout:
         length = design.characteristic_length
         with np.errstate(invalid="ignore", divide="ignore"):
             jx, jq = constraint_jacobians(design, s.pose, s.actuators)
-        inv_cond = float(conditioning(design, s.pose)[0])
+        inv_cond = float(conditioning_from(jx, jq, length)[0])
         kind = SINGULARITY_CLASSES[
             singularity_codes(jx[None], jq[None, :3], length, SINGULARITY_TOL)[0]
         ]

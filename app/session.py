@@ -218,7 +218,9 @@ class Session:
 
         ``sliders`` also moves the pose sliders (for changes that did not come from them).
         """
-        with self.lock:
+        # One atomic block for the scene, the readouts and every panel's hook: the browser
+        # applies them together and the event loop is woken once, not once per message.
+        with self.lock, self.client.atomic():
             self.pose = np.array(pose, dtype=float)
             self.actuators = inverse_kinematics(self.design, self.pose)
             self.reach = reachability(self.design, self.pose)

@@ -12,7 +12,9 @@ class Throttle:
 
     A request inside the interval schedules one trailing call at its end, so the last state
     asked for is always shown.  ``update`` runs holding ``lock`` (the session lock), either
-    in the requesting thread or in a timer thread; it is skipped once ``closed()`` is true.
+    in the requesting thread or in the throttle's own worker thread; it is skipped once
+    ``closed()`` is true.  The worker is started once and kept: starting a thread per
+    trailing call would cost milliseconds on every slider move.
 
     Parameters
     ----------
@@ -39,33 +41,51 @@ class Throttle:
         self._lock = lock
         self._closed = closed
         self._last = -float("inf")
-        self._timer: threading.Timer | None = None
+        # The worker never holds _wake while it takes the session lock: no lock-order cycle.
+        self._wake = threading.Condition()
+        self._due: float | None = None
+        self._worker: threading.Thread | None = None
 
     def request(self) -> None:
         """Ask for an update: now, or at the end of the current interval."""
         with self._lock:
-            wait = self._last + self.interval - time.monotonic()
-            if wait <= 0:
+            due = self._last + self.interval
+            if due <= time.monotonic():
                 self._run()
-            elif self._timer is None:
-                self._timer = threading.Timer(wait, self._trailing)
-                self._timer.daemon = True
-                self._timer.start()
+                return
+            with self._wake:
+                if self._due is None:
+                    self._due = due
+                    if self._worker is None:
+                        self._worker = threading.Thread(
+                            target=self._serve, daemon=True, name="hybridpm-throttle"
+                        )
+                        self._worker.start()
+                    self._wake.notify()
 
     def flush(self) -> None:
         """Run a pending update at once (no-op when none is pending)."""
         with self._lock:
-            if self._timer is not None:
-                self._timer.cancel()
+            with self._wake:
+                pending, self._due = self._due is not None, None
+            if pending:
                 self._run()
 
-    def _trailing(self) -> None:
-        with self._lock:
-            if self._timer is not None:
+    def _serve(self) -> None:
+        while not self._closed():
+            with self._wake:
+                if self._due is None:
+                    self._wake.wait(timeout=1.0)
+                    continue
+                delay = self._due - time.monotonic()
+                if delay > 0:
+                    self._wake.wait(timeout=delay)
+                    continue
+                self._due = None
+            with self._lock:
                 self._run()
 
     def _run(self) -> None:
-        self._timer = None
         self._last = time.monotonic()
         if not self._closed():
             self._update()

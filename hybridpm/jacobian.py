@@ -171,8 +171,12 @@ def homogeneous_jacobian(design: Design, poses) -> np.ndarray:
     J^-1 with its angular columns divided and its motor rows multiplied by the
     characteristic length, so that every entry is dimensionless.
     """
-    length = design.characteristic_length
-    h = inverse_jacobian(design, poses).copy()
+    jx, jq = constraint_jacobians(design, poses)
+    return _homogeneous(jx, jq, design.characteristic_length)
+
+
+def _homogeneous(jx: np.ndarray, jq: np.ndarray, length: float) -> np.ndarray:
+    h = jx / jq[..., :, None]
     h[..., :, 3:] /= length
     h[..., :3, :] *= length
     return h
@@ -185,8 +189,16 @@ def conditioning(design: Design, poses) -> tuple[np.ndarray, np.ndarray]:
     A pose where the Jacobian is not finite (a leg of zero length, a motor leg on its
     radial axis) counts as singular: both values are 0 there.
     """
+    jx, jq = constraint_jacobians(design, poses)
+    return conditioning_from(jx, jq, design.characteristic_length)
+
+
+def conditioning_from(
+    jx: np.ndarray, jq: np.ndarray, length: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`conditioning` from J_x (..., 6, 6) and the diagonal of J_q (..., 6) at hand."""
     with np.errstate(invalid="ignore", divide="ignore"):
-        h = homogeneous_jacobian(design, poses)
+        h = _homogeneous(jx, jq, length)
     finite = np.all(np.isfinite(h), axis=(-2, -1))
     sv = np.linalg.svd(np.where(finite[..., None, None], h, 0.0), compute_uv=False)
     with np.errstate(invalid="ignore", divide="ignore"):

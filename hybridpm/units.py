@@ -38,7 +38,14 @@ def length_scale(length_unit: float | str = DEFAULT_LENGTH_UNIT) -> float:
 def si_design(design: Design, length_unit: float | str = DEFAULT_LENGTH_UNIT) -> Design:
     """The same design with every length expressed in metres."""
     s = length_scale(length_unit)
+    key = ("si_design", s)
+    # Kept with the design: a new Design is validated and builds its points again.
+    if key not in design._cache:
+        design._cache[key] = _scaled_design(design, s)
+    return design._cache[key]
 
+
+def _scaled_design(design: Design, s: float) -> Design:
     def scaled(value):
         return None if value is None else value * s
 
