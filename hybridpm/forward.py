@@ -28,6 +28,7 @@ from .jacobian import (
     singularity_codes,
     surely_regular,
 )
+from .parallel import for_chunks
 from .pose import _euler_rate, as_batch, pose_distance, wrap_angle
 
 #: Residual tolerance of a converged solve, relative to the characteristic length.
@@ -121,7 +122,7 @@ def forward_kinematics(
         return assembly_modes(design, act[0], start[0])
     if single:
         return _newton_one(design, act[0], start[0], max_iterations)
-    return _newton(design, act, start, max_iterations)
+    return _newton_parallel(design, act, start, max_iterations)
 
 
 def _fields(r: FKResult):
@@ -171,6 +172,29 @@ def _newton(design: Design, act: np.ndarray, start: np.ndarray, max_iterations: 
         pose[active] = p
         iterations[active] += 1
     return _classify(design, act, pose, iterations, residual, tol, jx_final, jq_final)
+
+
+#: Batch chunk of the parallel solver: small enough to keep its arrays in cache.
+_CHUNK = 1 << 13
+
+
+def _newton_parallel(
+    design: Design, act: np.ndarray, start: np.ndarray, max_iterations: int
+) -> FKResult:
+    """:func:`_newton` over chunks of the batch on every core."""
+    n = act.shape[0]
+    if n <= _CHUNK:
+        return _newton(design, act, start, max_iterations)
+    pose, residual = np.empty((n, 6)), np.empty(n)
+    converged, iterations = np.empty(n, dtype=bool), np.empty(n, dtype=int)
+    status = np.empty(n, dtype="<U13")
+
+    def work(s: slice) -> None:
+        r = _newton(design, act[s], start[s], max_iterations)
+        pose[s], converged[s], iterations[s], residual[s], status[s] = _fields(r)
+
+    for_chunks(work, n, _CHUNK)
+    return FKResult(pose, converged, iterations, residual, status)
 
 
 def _newton_one(

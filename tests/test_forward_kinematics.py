@@ -116,3 +116,18 @@ def test_single_and_batched_solvers_agree_on_every_outcome():
         assert one.status == batch.status[i] and one.iterations == batch.iterations[i]
         np.testing.assert_allclose(one.pose, batch.pose[i], rtol=0, atol=1e-9)
     assert {"converged", "not converged"} <= set(batch.status)
+
+
+def test_a_batch_larger_than_a_chunk_gives_the_same_answers_as_its_parts():
+    from hybridpm.forward import _CHUNK
+
+    poses = random_poses(DEFAULT, 300, seed=41)
+    reps = np.tile(poses, (_CHUNK // 300 + 2, 1))
+    act = inverse_kinematics(DEFAULT, reps)
+    act[::7, 5] = 8000.0  # some hopeless ones among them
+    whole = forward_kinematics(DEFAULT, act)
+    assert len(act) > _CHUNK and whole.converged.any() and not whole.converged.all()
+    part = forward_kinematics(DEFAULT, act[-500:])
+    np.testing.assert_array_equal(whole.status[-500:], part.status)
+    np.testing.assert_array_equal(whole.pose[-500:], part.pose)
+    np.testing.assert_array_equal(whole.iterations[-500:], part.iterations)
