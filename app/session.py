@@ -90,28 +90,18 @@ class Session:
             self.pose_sliders = self._pose_sliders(gui)
         with self.tabs.add_tab("Construction", viser.Icon.TOOLS):
             d = self.design
-            self.construction = {
-                "inner_radius": gui.add_number(
-                    "Inner radius",
-                    d.inner_radius,
-                    min=1.0,
-                    step=1.0,
-                    hint="r_a of the motor legs (mm)",
-                ),
-                "outer_radius": gui.add_number(
+            fields = [
+                ("inner_radius", "Inner radius", "r_a of the motor legs (mm)"),
+                (
+                    "outer_radius",
                     "Outer radius",
-                    d.outer_radius,
-                    min=1.0,
-                    step=1.0,
-                    hint="r_b of the piston legs (mm); must exceed the inner radius",
+                    "r_b of the piston legs (mm); must exceed the inner radius",
                 ),
-                "stroke": gui.add_number(
-                    "Max stroke",
-                    d.stroke,
-                    min=1.0,
-                    step=1.0,
-                    hint="maximum piston stroke (mm); the reset height",
-                ),
+                ("stroke", "Max stroke", "maximum piston stroke (mm); the reset height"),
+            ]
+            self.construction = {
+                field: gui.add_number(label, getattr(d, field), min=1.0, step=1.0, hint=hint)
+                for field, label, hint in fields
             }
             for field, handle in self.construction.items():
                 handle.on_update(lambda event, field=field: self._on_construction(field))
