@@ -2,7 +2,9 @@
 
 viser runs GUI callbacks on a thread pool, so every handler takes the session lock and
 reads the current handle values.  Setting a handle's value from Python runs its callbacks
-at once in the same thread; ``_quiet`` marks those echoes so they are ignored.
+at once in the same thread; ``_quiet`` marks those echoes so they are ignored.  It is True
+only in the thread that is making the quiet change: a user's change arriving meanwhile from
+another thread is not an echo, and waits for the session lock instead of being dropped.
 """
 
 from __future__ import annotations
@@ -59,7 +61,7 @@ class Session:
         self.sampling = False
         self._t0: float | None = None
         self.log: deque[str] = deque(maxlen=2000)
-        self._quiet = False
+        self._quiet_owner: int | None = None
         self._rng = np.random.default_rng(seed)
         self._demo: threading.Thread | None = None
         self._demo_stop = threading.Event()
@@ -166,13 +168,18 @@ class Session:
     def _pose_display(pose: np.ndarray) -> list[float]:
         return [float(v) for v in pose[:3]] + [float(v) for v in np.degrees(pose[3:])]
 
+    @property
+    def _quiet(self) -> bool:
+        return self._quiet_owner == threading.get_ident()
+
     @contextlib.contextmanager
     def _quietly(self):
-        previous, self._quiet = self._quiet, True
-        try:
-            yield
-        finally:
-            self._quiet = previous
+        with self.lock:
+            previous, self._quiet_owner = self._quiet_owner, threading.get_ident()
+            try:
+                yield
+            finally:
+                self._quiet_owner = previous
 
     # -------------------------------------------------------------- messages
     def say(self, text: str) -> None:

@@ -245,3 +245,30 @@ def test_demonstration_moves_the_platform_and_a_double_click_stops_it(app, brows
     np.testing.assert_array_equal(session.pose, stopped)
     assert "Stop demonstration (double-click)" in page.locator("body").inner_text()
     page.close()
+
+
+def test_a_change_from_another_thread_during_a_quiet_update_is_not_dropped(app, browser):
+    # A background update (demonstration, replay) moves the sliders quietly; a user's
+    # change arriving meanwhile must wait for it, not be taken for its echo.
+    import threading
+
+    page, session = open_page(browser, app)
+    entered, release = threading.Event(), threading.Event()
+
+    def background():
+        with session._quietly():
+            entered.set()
+            release.wait(5)
+
+    worker = threading.Thread(target=background)
+    worker.start()
+    entered.wait(5)
+    user = threading.Thread(target=lambda: setattr(session.pose_sliders[0], "value", 321.0))
+    user.start()
+    user.join(0.3)
+    assert user.is_alive()  # waiting for the session lock, not returned as an echo
+    release.set()
+    worker.join(5)
+    user.join(5)
+    assert session.pose[0] == 321.0
+    page.close()
