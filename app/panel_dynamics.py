@@ -179,7 +179,8 @@ class DynamicsPanel:
             self.peaks = gui.add_markdown("")
             self.torque_plot = _plot(gui, "Motor torques (N m)", ACTUATOR_NAMES[:3], "N m")
             self.force_plot = _plot(gui, "Piston forces (N)", ACTUATOR_NAMES[3:], "N")
-        session.on_pose_change.append(self.update_live)
+        session.on_pose_change.append(self._note_pose)
+        session.analysis_hooks.append(self.update_live)
         self.update_live()
 
     # ---------------------------------------------------------------- inputs
@@ -373,18 +374,22 @@ class DynamicsPanel:
             s.warn("Dynamics warning", w)
 
     # ------------------------------------------------------------------ live
+    def _note_pose(self) -> None:
+        """Keep the last demonstration poses for the moving estimate (every pose: cheap)."""
+        s = self.session
+        if s.demo_running:
+            self._history.append(s.pose.copy())
+        else:
+            self._history.clear()
+
     def update_live(self) -> None:
         """Recompute the live efforts at the session's pose (a pose-change hook)."""
         # Imported here: the session module imports the panels.
         from .session import DEMO_RATE
 
         s = self.session
-        if s.demo_running:
-            self._history.append(s.pose.copy())
-            poses = list(self._history)
-        else:
-            self._history.clear()
-            poses = [s.pose]
+        # A history means the latest poses were the demonstration's (a pose by hand clears it).
+        poses = list(self._history) if self._history else [s.pose]
         try:
             with np.errstate(invalid="ignore", divide="ignore"):
                 self.holding, self.moving = live_efforts(

@@ -453,7 +453,7 @@ class WorkspacePanel:
         )
         self.plots = Throttle(self.redraw_plots, REDRAW, session.lock, closed)
         self.yaw_requests = Throttle(self._request_yaw, YAW_INTERVAL, session.lock, closed)
-        session.on_pose_change.append(self.on_pose)
+        session.analysis_hooks.append(self.on_pose)
         self.on_pose()
 
     # --------------------------------------------------------------- pose hook

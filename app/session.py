@@ -26,6 +26,7 @@ from hybridpm.recording import MAX_SAMPLES, Recording
 
 from . import help_text, panels
 from .scene import MechanismView
+from .throttle import Throttle
 
 DEFAULT_DESIGN = Design(1000.0, 1500.0, 2000.0)
 POSE_LABELS = ("x", "y", "z", "roll", "pitch", "yaw")
@@ -34,6 +35,7 @@ DEMO_RATE = 30.0
 # software WebGL) has passed them on, on a loaded machine over a second apart.
 DOUBLE_CLICK_SECONDS = 1.5
 LOG_LINES_SHOWN = 12
+ANALYSIS_INTERVAL = 0.1
 
 
 class Session:
@@ -69,6 +71,11 @@ class Session:
         self.closed = False
         #: Hooks run after every pose change with the session lock held (extra panels).
         self.on_pose_change: list = []
+        #: Heavier hooks (derived analyses) run at most ANALYSIS_INTERVAL apart, always
+        #: ending on the latest pose: a fast slider or the demonstration does not pay
+        #: them on every frame.  :meth:`settle` runs a pending one at once.
+        self.analysis_hooks: list = []
+        self._analysis = Throttle(self._analyse, ANALYSIS_INTERVAL, self.lock, lambda: self.closed)
         with client.atomic():
             self.view = MechanismView(client.scene, design)
             self._build_gui()
@@ -226,6 +233,17 @@ class Session:
                 self._record()
             for hook in self.on_pose_change:
                 hook()
+            if self.analysis_hooks:
+                self._analysis.request()
+
+    def _analyse(self) -> None:
+        with self.client.atomic():
+            for hook in self.analysis_hooks:
+                hook()
+
+    def settle(self) -> None:
+        """Bring the analysis hooks up to date with the current pose now."""
+        self._analysis.flush()
 
     def _show_pose(self, sliders: bool = True) -> None:
         act = self.actuators

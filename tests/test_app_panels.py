@@ -174,6 +174,7 @@ def test_live_efforts_follow_every_pose_change(session, pose):
     panel = session.dynamics_panel
     set_mass(panel)
     session.set_pose(pose, sliders=False)
+    session.settle()
     expected = holding_efforts(DEFAULT, core_massprops(), pose)
     np.testing.assert_allclose(panel.holding, expected, rtol=1e-10, atol=1e-9)
     table = panel.live_table.content
@@ -215,6 +216,7 @@ def test_the_demonstration_shows_the_moving_efforts(session):
         wait_for(lambda: np.linalg.norm(session.pose[:3] - DEFAULT.reset_pose[:3]) > 5.0)
     finally:
         session.stop_demo("test")
+    session.settle()
     history = np.array(panel._history)
     assert history.shape == (3, 6)
     np.testing.assert_array_equal(history[-1], session.pose)
@@ -225,6 +227,7 @@ def test_the_demonstration_shows_the_moving_efforts(session):
     assert "moving" in panel.live_table.content
     # The next pose change by hand is at rest again.
     session.pose_sliders[0].value = 10.0
+    session.settle()
     assert panel.moving is None and "moving" not in panel.live_table.content
 
 
@@ -246,6 +249,7 @@ def test_bad_mass_inputs_are_rejected_with_the_core_message(session):
         assert panel.mass_handles[field].value == MASS_INPUTS[field]
         assert getattr(panel.mass, field) == MASS_INPUTS[field]
     session.set_pose(POSE)
+    session.settle()
     np.testing.assert_allclose(panel.holding, holding_efforts(DEFAULT, core_massprops(), POSE))
     # A good value is taken and the live efforts follow at once.
     panel.mass_handles["payload_mass"].value = 40.0

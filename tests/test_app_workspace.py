@@ -92,6 +92,7 @@ def test_workspace_tab_in_the_browser(app, browser):
     # With live updates off, the button brings the ellipsoid to the new pose.
     panel.live.value = False
     session.set_pose(np.array([250.0, 0.0, 2000.0, 0.0, 0.0, 0.0]), sliders=True)
+    session.settle()
     assert panel.ellipsoid_frame.position[0] == 0.0
     page.get_by_role("button", name="Update ellipsoid").click()
     wait_for(lambda: panel.ellipsoid_frame.position[0] == 250.0, what="the button's update")
@@ -113,6 +114,7 @@ def test_the_shown_workspace_is_the_cores_and_progress_reaches_100(session):
     panel.resolution.value = FAST
     pose = np.array([0.0, 0.0, 2000.0, math.radians(8.0), math.radians(-3.0), math.radians(20.0)])
     session.set_pose(pose, sliders=True)
+    session.settle()
     assert panel.compute()
     # A second click while it runs starts nothing.
     assert not panel.compute()
@@ -145,6 +147,7 @@ def test_every_point_of_the_cloud_passes_the_limits_and_the_surface_encloses_the
     panel = session.workspace_panel
     panel.resolution.value = FAST
     session.set_pose(np.array([0.0, 0.0, 2000.0, math.radians(5.0), 0.0, 0.0]), sliders=True)
+    session.settle()
     compute(panel)
     result = panel.result
     ws = result.workspace
@@ -184,6 +187,7 @@ def test_an_empty_workspace_says_so_and_draws_nothing(session):
     # Tilted beyond the spherical joints' cone: nothing is reachable.
     tilted = np.array([0.0, 0.0, 2000.0, math.radians(80.0), 0.0, 0.0])
     session.set_pose(tilted, sliders=True)
+    session.settle()
     compute(panel)
     assert constant_orientation_workspace(DEFAULT, tilted[3:], int(FAST)).volume == 0.0
     assert panel.result.workspace.volume == 0.0 and len(panel.result.points) == 0
@@ -191,6 +195,7 @@ def test_an_empty_workspace_says_so_and_draws_nothing(session):
     assert "no position is reachable" in panel.summary.content
     assert panel.progress.value == 100.0
     session.set_pose(DEFAULT.reset_pose, sliders=True)
+    session.settle()
     compute(panel)
     assert panel.surface is not None and panel.cloud is not None
 
@@ -216,6 +221,7 @@ def test_the_option_recomputes_when_the_construction_changes(session):
     panel = session.workspace_panel
     panel.resolution.value = FAST
     session.set_pose(DEFAULT.reset_pose, sliders=True)
+    session.settle()
     compute(panel)
     panel.auto.value = False
     set_design(session, stroke=1800.0)
@@ -296,6 +302,7 @@ def test_the_drawn_ellipsoid_is_the_error_covariance_at_the_platform(session, po
     panel.show_ellipsoid.value = True
     panel.motor_sigma.value, panel.piston_sigma.value = 0.02, 0.05
     session.set_pose(pose, sliders=False)
+    session.settle()
     e = error_ellipsoid(DEFAULT, pose, math.radians(0.02), 0.05)
     # From the drawing: the frame's rotation and the mesh's scale, undone by the factor.
     turn = SO3(np.asarray(panel.ellipsoid_frame.wxyz)).as_matrix()
@@ -317,6 +324,7 @@ def test_live_off_waits_for_the_button_and_bad_sigmas_are_refused(session):
     panel.live.value = True
     panel.motor_sigma.value, panel.piston_sigma.value = 0.01, 0.01
     session.set_pose(DEFAULT.reset_pose, sliders=True)
+    session.settle()
     before = panel.accuracy_text.content
     panel.live.value = False
     session.pose_sliders[3].value = 10.0
@@ -351,6 +359,7 @@ def test_the_yaw_readout_is_the_cores_at_the_current_position(session):
     panel = session.workspace_panel
     pose = np.array([200.0, -100.0, 1900.0, math.radians(4.0), 0.0, math.radians(30.0)])
     session.set_pose(pose, sliders=True)
+    session.settle()
     wait_for(
         lambda: panel.yaw is not None and np.array_equal(panel.yaw[0], pose[:3]),
         what="the yaw range here",
@@ -374,6 +383,7 @@ def test_the_plots_are_the_inverse_kinematics_over_roll_and_z(session):
     panel.range_inputs["roll"].value = (-30.0, 30.0)
     panel.range_inputs["z"].value = (1000.0, 3000.0)
     session.set_pose(DEFAULT.reset_pose, sliders=True)
+    session.settle()
     panel.plots.flush()
     x, *series = panel.z_chart.data
     np.testing.assert_allclose(x, np.linspace(1000.0, 3000.0, PLOT_SAMPLES))
@@ -382,6 +392,7 @@ def test_the_plots_are_the_inverse_kinematics_over_roll_and_z(session):
     np.testing.assert_allclose(series[3:], np.broadcast_to(x, (3, PLOT_SAMPLES)), rtol=1e-14)
     pose = np.array([150.0, 80.0, 2100.0, 0.0, math.radians(6.0), math.radians(-12.0)])
     session.set_pose(pose, sliders=True)
+    session.settle()
     panel.plots.flush()
     rolls, *series = panel.roll_chart.data
     np.testing.assert_allclose(rolls, np.linspace(-30.0, 30.0, PLOT_SAMPLES))
