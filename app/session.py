@@ -380,7 +380,8 @@ class Session:
                 delay = next_time - time.monotonic()
                 if delay > 0:
                     self._demo_stop.wait(delay)
-                else:
+                elif delay < -5 * period:
+                    # Far behind (a stall): restart the clock rather than rush frames out.
                     next_time = time.monotonic()
             if len(path) == 1:
                 self._demo_stop.wait(0.2)
