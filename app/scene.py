@@ -103,6 +103,8 @@ class MechanismView:
             plane="xy",
             cell_size=extent / 32,
             section_size=extent / 8,
+            # viser fades the grid out 100 units from the camera: far too near in mm.
+            fade_distance=5.0 * extent,
             position=(0.0, 0.0, -s["joint"] - s["base"] - 1.0),
         )
         base, joints = meshes.base_plate(design), meshes.universal_joints(design)
