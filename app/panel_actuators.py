@@ -150,7 +150,7 @@ class ActuatorPanel:
     @staticmethod
     def _explain(k: int, current: np.ndarray, target: np.ndarray, step) -> str:
         """Why a live step stopped, and how far the actuator got on the way."""
-        reason = step.message.partition(" the path ")[2] or step.message
+        reason = step.reason
         delta = target[k] - current[k]
         done = step.reached_actuators[k] - current[k]
         if k < 3:

@@ -126,7 +126,9 @@ class LiveStep:
     actuators : array (6,)
         The actuator values of ``pose`` (the target, or the start values).
     message : str
-        Why the target was not reached ("" when ``ok``).
+        Why the target was not reached ("" when ``ok``), with where on the way.
+    reason : str
+        The same without the place: what the move does ("leaves the limits: ...").
     event : str
         One of :data:`EVENTS`.
     conditioning : float
@@ -139,6 +141,7 @@ class LiveStep:
     pose: np.ndarray
     actuators: np.ndarray
     message: str
+    reason: str
     event: str
     conditioning: float
     reached_pose: np.ndarray
@@ -260,6 +263,7 @@ def live_step(
         pose=res.poses[1].copy() if ok else pose,
         actuators=target if ok else current,
         message=res.message,
+        reason=res.reason,
         event=res.event,
         conditioning=float(res.conditioning[shown]),
         reached_pose=res.last_pose,

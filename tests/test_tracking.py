@@ -536,3 +536,15 @@ def test_bad_live_step_inputs_raise_clear_errors():
 def test_bad_sweep_inputs_raise_clear_errors(start, actuators, ranges, steps, message):
     with pytest.raises(ValueError, match=message):
         sweep(DEFAULT, start, actuators, ranges, steps)
+
+
+def test_a_refused_live_step_says_why_without_and_with_the_place():
+    pose = DEFAULT.reset_pose
+    target = inverse_kinematics(DEFAULT, pose)
+    target[3] = 3400.0  # beyond the piston maximum of 3000
+    step = live_step(DEFAULT, pose, target)
+    assert not step.ok
+    assert step.reason.startswith("leaves the limits") and "Piston 1" in step.reason
+    assert step.message.endswith(" the path " + step.reason)
+    ok = live_step(DEFAULT, pose, inverse_kinematics(DEFAULT, pose + [5, 0, 0, 0, 0, 0]))
+    assert ok.ok and ok.reason == "" and ok.message == ""
