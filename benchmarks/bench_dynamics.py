@@ -8,7 +8,7 @@ per-sample Python loop over the same Newton-Euler function, is measured in the s
 from __future__ import annotations
 
 import numpy as np
-from timing import best_of
+from common import best_of
 
 from hybridpm import Design
 from hybridpm.dynamics import inverse_dynamics, newton_euler

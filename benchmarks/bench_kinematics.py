@@ -10,8 +10,8 @@ from __future__ import annotations
 import time
 
 import numpy as np
+from common import best_of, pose_box
 from scipy.optimize import least_squares
-from timing import best_of
 
 from hybridpm import Design, forward_kinematics, inverse_kinematics, reachability
 from hybridpm.jacobian import LegState, constraint_residuals, motor_normals
@@ -21,10 +21,7 @@ DESIGN = Design(1000.0, 1500.0, 2000.0)
 
 def random_poses(n: int, seed: int = 0) -> np.ndarray:
     rng = np.random.default_rng(seed)
-    s = DESIGN.stroke
-    hi = np.array([0.3 * s, 0.3 * s, 1.3 * s, 0.35, 0.35, 0.8])
-    lo = -hi
-    lo[2] = 0.7 * s
+    lo, hi = pose_box(DESIGN)
     poses = rng.uniform(lo, hi, (2 * n, 6))
     return poses[reachability(DESIGN, poses).ok][:n]
 

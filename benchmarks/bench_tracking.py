@@ -13,6 +13,7 @@ from __future__ import annotations
 import time
 
 import numpy as np
+from common import pose_box
 from scipy.optimize import least_squares
 
 from hybridpm import Design, conditioning, forward_kinematics, inverse_kinematics, reachability
@@ -26,10 +27,7 @@ STEPS = 300
 def slider_steps(n: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Well-posed poses, their actuators and targets with one actuator moved."""
     rng = np.random.default_rng(seed)
-    s = DESIGN.stroke
-    hi = np.array([0.3 * s, 0.3 * s, 1.3 * s, 0.35, 0.35, 0.8])
-    lo = -hi
-    lo[2] = 0.7 * s
+    lo, hi = pose_box(DESIGN)
     cand = rng.uniform(lo, hi, (8 * n, 6))
     good = reachability(DESIGN, cand).ok & (conditioning(DESIGN, cand)[0] > 1e-2)
     poses = cand[good][:n]

@@ -12,7 +12,7 @@ from __future__ import annotations
 import os
 
 import numpy as np
-from timing import best_of
+from common import best_of
 
 from hybridpm import Design, reachability
 from hybridpm.limits import check_limits, reachable_grid, reachable_mask, reachable_positions
