@@ -6,7 +6,7 @@ import numpy as np
 import viser
 
 from hybridpm import Design, quaternion
-from hybridpm.pose import platform_anchors
+from hybridpm.model.pose import platform_anchors
 
 from . import meshes
 

@@ -7,7 +7,7 @@ from collections import deque
 
 import numpy as np
 
-from hybridpm.design import ACTUATOR_NAMES
+from hybridpm.model.legs import ACTUATOR_NAMES
 
 from .throttle import Throttle
 

@@ -10,7 +10,7 @@ import numpy as np
 import trimesh
 
 from hybridpm import Design
-from hybridpm.design import MOTOR_LEGS, RADIAL_AXES
+from hybridpm.model.legs import MOTOR_LEGS, RADIAL_AXES
 
 
 def unit_rod(sections: int = 24) -> trimesh.Trimesh:

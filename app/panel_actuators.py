@@ -16,9 +16,9 @@ import numpy as np
 import viser
 
 from hybridpm import Design, forward_kinematics
-from hybridpm.design import ACTUATOR_NAMES
-from hybridpm.pose import pose_distance, wrap_angle
-from hybridpm.tracking import live_step
+from hybridpm.kinematics.tracking import live_step
+from hybridpm.model.legs import ACTUATOR_NAMES
+from hybridpm.model.pose import pose_distance, wrap_angle
 
 from .ghosts import GhostPlatforms
 from .history_plot import ActuatorHistory, display_actuators

@@ -17,13 +17,22 @@ import viser
 from viser import uplot
 
 from hybridpm import conditioning, reachability
-from hybridpm.design import ACTUATOR_NAMES, Design
-from hybridpm.dynamics import DynamicsResult, inverse_dynamics
-from hybridpm.ikd import IKDData
-from hybridpm.massprops import MassProperties
-from hybridpm.statics import holding_efforts
-from hybridpm.trajectory import COORDINATES, Trajectory, circle, from_samples, hold, quintic, sine
-from hybridpm.units import DEFAULT_LENGTH_UNIT, length_scale
+from hybridpm.dynamics.inverse import DynamicsResult, inverse_dynamics
+from hybridpm.dynamics.massprops import MassProperties
+from hybridpm.dynamics.statics import holding_efforts
+from hybridpm.io.ikd import IKDData
+from hybridpm.kinematics.trajectory import (
+    COORDINATES,
+    Trajectory,
+    circle,
+    from_samples,
+    hold,
+    quintic,
+    sine,
+)
+from hybridpm.model.design import Design
+from hybridpm.model.legs import ACTUATOR_NAMES
+from hybridpm.model.units import DEFAULT_LENGTH_UNIT, length_scale
 
 MOTIONS = ("Quintic to target", "Circle", "Sine", "Hold", "Recording")
 #: Most samples a trajectory may have in the app (the plots hold every one).

@@ -18,7 +18,7 @@ import numpy as np
 import viser
 
 from hybridpm import inverse_kinematics
-from hybridpm.ikd import IKDData, IKDError, read_ikd
+from hybridpm.io.ikd import IKDData, IKDError, read_ikd
 
 from .history_plot import REDRAW, add_actuator_chart, chart_data, display_actuators
 from .throttle import Throttle

@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from hybridpm import constraint_jacobians
-from hybridpm.jacobian import (
+from hybridpm.kinematics.jacobian import (
     SINGULARITY_CLASSES,
     SINGULARITY_TOL,
     conditioning_from,

@@ -13,8 +13,8 @@ import math
 import numpy as np
 import viser
 
-from hybridpm.design import ACTUATOR_NAMES
-from hybridpm.sweep import THESIS_SWEEPS, SweepResult, sweep
+from hybridpm.kinematics.sweep import THESIS_SWEEPS, SweepResult, sweep
+from hybridpm.model.legs import ACTUATOR_NAMES
 
 from .history_plot import display_actuators, placeholder
 from .panel_actuators import shown, unit

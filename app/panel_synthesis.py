@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import viser
 
-from hybridpm.synthesis import (
+from hybridpm.synthesis.cassom import (
     PLATFORM_JOINTS,
     PLATFORM_SHAPES,
     Structure,

@@ -28,16 +28,10 @@ import viser
 from viser.transforms import SO3
 
 from hybridpm import Design, inverse_kinematics
-from hybridpm.limits import LEG_RADIUS_PER_STROKE
-from hybridpm.workspace import (
-    DEFAULT_PISTON_SIGMA,
-    ErrorEllipsoid,
-    PositionWorkspace,
-    YawRange,
-    constant_orientation_workspace,
-    error_ellipsoid,
-    yaw_range,
-)
+from hybridpm.analysis.accuracy import DEFAULT_PISTON_SIGMA, ErrorEllipsoid, error_ellipsoid
+from hybridpm.analysis.limits import LEG_RADIUS_PER_STROKE
+from hybridpm.analysis.orientation import YawRange, yaw_range
+from hybridpm.analysis.workspace import PositionWorkspace, constant_orientation_workspace
 
 from . import meshes
 from .history_plot import add_actuator_chart, chart_data, display_actuators

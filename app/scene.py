@@ -12,8 +12,8 @@ import numpy as np
 import viser
 
 from hybridpm import Design, quaternion
-from hybridpm.design import ACTUATOR_LEGS, ACTUATOR_NAMES, MOTOR_LEGS
-from hybridpm.pose import platform_anchors
+from hybridpm.model.legs import ACTUATOR_LEGS, ACTUATOR_NAMES, MOTOR_LEGS
+from hybridpm.model.pose import platform_anchors
 
 from . import meshes
 

@@ -19,10 +19,10 @@ import numpy as np
 import viser
 
 from hybridpm import Design, inverse_kinematics, reachability
-from hybridpm.design import ACTUATOR_NAMES
-from hybridpm.ikd import format_ikd
-from hybridpm.motion import random_segment
-from hybridpm.recording import MAX_SAMPLES, Recording
+from hybridpm.io.ikd import format_ikd
+from hybridpm.io.recording import MAX_SAMPLES, Recording
+from hybridpm.kinematics.motion import random_segment
+from hybridpm.model.legs import ACTUATOR_NAMES
 
 from . import help_text, panels
 from .scene import MechanismView

@@ -27,7 +27,7 @@ from browser import CHROMIUM, CHROMIUM_ARGS, open_page  # noqa: E402
 from playwright.sync_api import sync_playwright  # noqa: E402
 
 from app.server import HybridApp  # noqa: E402
-from hybridpm.tracking import live_step  # noqa: E402
+from hybridpm.kinematics.tracking import live_step  # noqa: E402
 
 STEPS = 300
 TARGET_MS = 10.0

@@ -12,8 +12,8 @@ from common import best_of
 
 from hybridpm import Design
 from hybridpm.dynamics import inverse_dynamics, newton_euler
-from hybridpm.massprops import LegBody, MassProperties
-from hybridpm.trajectory import circle
+from hybridpm.dynamics.massprops import LegBody, MassProperties
+from hybridpm.kinematics.trajectory import circle
 
 DESIGN = Design(1000.0, 1500.0, 2000.0)
 SAMPLES = 10_000

@@ -14,7 +14,7 @@ from common import best_of, pose_box
 from scipy.optimize import least_squares
 
 from hybridpm import Design, forward_kinematics, inverse_kinematics, reachability
-from hybridpm.jacobian import LegState, constraint_residuals, motor_normals
+from hybridpm.kinematics.jacobian import LegState, constraint_residuals, motor_normals
 
 DESIGN = Design(1000.0, 1500.0, 2000.0)
 
@@ -27,11 +27,11 @@ def random_poses(n: int, seed: int = 0) -> np.ndarray:
 
 
 def scipy_solve(act: np.ndarray, guess: np.ndarray) -> np.ndarray:
-    normals = motor_normals(act[None, :3])
+    normals = motor_normals(DESIGN, act[None, :3])
     pistons = act[None, 3:]
 
     def fun(p):
-        return constraint_residuals(LegState(DESIGN, p[None]), normals, pistons)[0]
+        return constraint_residuals(DESIGN, LegState(DESIGN, p[None]), normals, pistons)[0]
 
     return least_squares(fun, guess, xtol=1e-12, ftol=1e-12).x
 

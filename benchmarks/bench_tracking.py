@@ -17,8 +17,8 @@ from common import pose_box
 from scipy.optimize import least_squares
 
 from hybridpm import Design, conditioning, forward_kinematics, inverse_kinematics, reachability
-from hybridpm.jacobian import LegState, constraint_residuals, motor_normals
-from hybridpm.tracking import live_step
+from hybridpm.kinematics.jacobian import LegState, constraint_residuals, motor_normals
+from hybridpm.kinematics.tracking import live_step
 
 DESIGN = Design(1000.0, 1500.0, 2000.0)
 STEPS = 300
@@ -41,11 +41,11 @@ def slider_steps(n: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndar
 
 
 def cold_scipy(target: np.ndarray) -> np.ndarray:
-    normals = motor_normals(target[None, :3])
+    normals = motor_normals(DESIGN, target[None, :3])
     pistons = target[None, 3:]
 
     def fun(p):
-        return constraint_residuals(LegState(DESIGN, p[None]), normals, pistons)[0]
+        return constraint_residuals(DESIGN, LegState(DESIGN, p[None]), normals, pistons)[0]
 
     return least_squares(fun, DESIGN.reset_pose, xtol=1e-12, ftol=1e-12).x
 

@@ -15,8 +15,9 @@ import numpy as np
 from common import best_of
 
 from hybridpm import Design, reachability
-from hybridpm.limits import check_limits, reachable_grid, reachable_mask, reachable_positions
-from hybridpm.workspace import constant_orientation_workspace
+from hybridpm.analysis.limits import check_limits
+from hybridpm.analysis.reachable import reachable_grid, reachable_mask, reachable_positions
+from hybridpm.analysis.workspace import constant_orientation_workspace
 
 DEFAULT = Design(1000.0, 1500.0, 2000.0)
 IMIDAS = Design(1500.0, 2000.0, 4000.0)

@@ -16,19 +16,18 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from hybridpm import Design, inverse_kinematics  # noqa: E402
-from hybridpm.cli_workspace import plot_design_study, write_study_csv  # noqa: E402
-from hybridpm.limits import check_limits, default_leg_radius, reachable_mask  # noqa: E402
-from hybridpm.workspace import (  # noqa: E402
+from hybridpm.analysis.accuracy import (
     DEFAULT_MOTOR_SIGMA,
     DEFAULT_PISTON_SIGMA,
-    constant_orientation_workspace,
-    design_study,
     dexterity,
     error_ellipsoid,
-    orientation_workspace,
-    tilt_limits,
-    yaw_range,
 )
+from hybridpm.analysis.limits import check_limits, default_leg_radius
+from hybridpm.analysis.orientation import orientation_workspace, tilt_limits, yaw_range
+from hybridpm.analysis.reachable import reachable_mask
+from hybridpm.analysis.study import design_study
+from hybridpm.analysis.workspace import constant_orientation_workspace
+from hybridpm.cli.workspace import plot_design_study, write_study_csv  # noqa: E402
 
 IMG = Path(__file__).resolve().parent.parent / "docs" / "img"
 DESIGNS = {

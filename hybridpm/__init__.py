@@ -4,9 +4,9 @@ Lengths are in one unit (the unit of the design's radii), angles in radians, unl
 function says otherwise.
 """
 
-from .design import ACTUATOR_NAMES, Design
-from .forward import FKResult, assembly_modes, forward_kinematics
-from .jacobian import (
+from .kinematics.forward import FKResult, assembly_modes, forward_kinematics
+from .kinematics.inverse import inverse_kinematics, leg_joints, reachability
+from .kinematics.jacobian import (
     conditioning,
     constraint_jacobians,
     forward_jacobian,
@@ -15,8 +15,9 @@ from .jacobian import (
     inverse_velocity,
     singularity,
 )
-from .kinematics import inverse_kinematics, leg_joints, reachability
-from .pose import quaternion, rotation_matrix
+from .model.design import Design
+from .model.legs import ACTUATOR_NAMES
+from .model.pose import quaternion, rotation_matrix
 
 __all__ = [
     "ACTUATOR_NAMES",

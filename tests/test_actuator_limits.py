@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 from conftest import DEFAULT
 
-from hybridpm.actuator_limits import ActuatorLimits, check_actuators
-from hybridpm.dynamics import DynamicsResult, inverse_dynamics
-from hybridpm.massprops import MassProperties
-from hybridpm.trajectory import sine
+from hybridpm.dynamics.actuator_limits import ActuatorLimits, check_actuators
+from hybridpm.dynamics.inverse import DynamicsResult, inverse_dynamics
+from hybridpm.dynamics.massprops import MassProperties
+from hybridpm.kinematics.trajectory import sine
 
 
 def _result(efforts, rates):

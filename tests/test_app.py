@@ -20,8 +20,8 @@ from browser import (
 from viser.transforms import SO3
 
 from hybridpm import Design, inverse_kinematics
-from hybridpm.ikd import format_ikd, parse_ikd
-from hybridpm.pose import platform_anchors
+from hybridpm.io.ikd import format_ikd, parse_ikd
+from hybridpm.model.pose import platform_anchors
 
 
 def readout(page, label: str) -> float:

@@ -28,9 +28,9 @@ from app.panel_replay import MAX_BYTES
 from app.panel_singularity import NEAR
 from app.throttle import Throttle
 from hybridpm import Design, constraint_jacobians, inverse_kinematics, reachability
-from hybridpm.design import BRANCH_ANGLES
-from hybridpm.forward import assembly_modes
-from hybridpm.ikd import IKDError, format_ikd, read_ikd, sample_rows
+from hybridpm.io.ikd import IKDError, format_ikd, read_ikd, sample_rows
+from hybridpm.kinematics.forward import assembly_modes
+from hybridpm.model.legs import BRANCH_ANGLES
 
 DEFAULT = Design(1000.0, 1500.0, 2000.0)
 

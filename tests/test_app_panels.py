@@ -20,11 +20,11 @@ from hypothesis import strategies as st
 from app.panel_dynamics import MAX_SAMPLES, live_efforts
 from app.panel_synthesis import MAX_LISTED
 from hybridpm import reachability
-from hybridpm.dynamics import inverse_dynamics
-from hybridpm.massprops import MassProperties
-from hybridpm.statics import holding_efforts
-from hybridpm.synthesis import PLATFORM_SHAPES, enumerate_structures, synthesize, violations
-from hybridpm.trajectory import circle, from_samples, hold, quintic, sine
+from hybridpm.dynamics.inverse import inverse_dynamics
+from hybridpm.dynamics.massprops import MassProperties
+from hybridpm.dynamics.statics import holding_efforts
+from hybridpm.kinematics.trajectory import circle, from_samples, hold, quintic, sine
+from hybridpm.synthesis.cassom import PLATFORM_SHAPES, enumerate_structures, synthesize, violations
 
 GRAVITY = 9.81
 #: Mass inputs of the comparisons, by field of the panel (kg, mm, kg m^2); see core_massprops.

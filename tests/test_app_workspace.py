@@ -29,8 +29,10 @@ from app.panel_workspace import (
     exaggeration,
 )
 from hybridpm import inverse_kinematics
-from hybridpm.limits import check_limits
-from hybridpm.workspace import constant_orientation_workspace, error_ellipsoid, yaw_range
+from hybridpm.analysis.accuracy import error_ellipsoid
+from hybridpm.analysis.limits import check_limits
+from hybridpm.analysis.orientation import yaw_range
+from hybridpm.analysis.workspace import constant_orientation_workspace
 
 #: The lowest resolution offered: the fastest workspace.
 FAST = "24"

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from hybridpm import Design, inverse_kinematics
-from hybridpm.cli import main
+from hybridpm.cli.main import main
 
 
 def run(capsys, *argv):

@@ -6,7 +6,7 @@ import json
 import numpy as np
 import pytest
 
-from hybridpm.cli import main
+from hybridpm.cli.main import main
 
 BASE = ["dynamics", "--inner-radius", "1000", "--outer-radius", "1500", "--stroke", "2000"]
 
@@ -185,7 +185,7 @@ def test_help_documents_the_spec_language(capsys):
 
 def _write_recording(path, design, traj):
     from hybridpm import inverse_kinematics
-    from hybridpm.ikd import sample_rows, write_ikd
+    from hybridpm.io.ikd import sample_rows, write_ikd
 
     write_ikd(
         path, design, sample_rows(traj.times, traj.poses, inverse_kinematics(design, traj.poses))
@@ -194,7 +194,7 @@ def _write_recording(path, design, traj):
 
 def test_a_recorded_file_gives_the_efforts_of_the_motion_it_samples(capsys, tmp_path):
     from hybridpm import Design
-    from hybridpm.trajectory import quintic
+    from hybridpm.kinematics.trajectory import quintic
 
     design = Design(1000.0, 1500.0, 2000.0)
     goal = design.reset_pose + np.array([150.0, -100.0, 200.0, 0.1, -0.05, 0.2])
@@ -223,7 +223,7 @@ def test_a_recorded_file_gives_the_efforts_of_the_motion_it_samples(capsys, tmp_
 
 def test_a_recording_of_another_design_is_warned_about(capsys, tmp_path):
     from hybridpm import Design
-    from hybridpm.trajectory import sine
+    from hybridpm.kinematics.trajectory import sine
 
     design = Design(1000.0, 1600.0, 2000.0)
     path = tmp_path / "other.ikd"

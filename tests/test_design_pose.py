@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 from viser.transforms import SO3
 
 from hybridpm import Design, quaternion, rotation_matrix
-from hybridpm.pose import euler_from_matrix, euler_rate_matrix
+from hybridpm.model.pose import euler_from_matrix, euler_rate_matrix
 
 
 def test_default_design_is_the_thesis_design():
@@ -117,7 +117,7 @@ def test_bad_pose_shape():
 
 
 def test_pose_distance_resolves_tiny_rotations():
-    from hybridpm.pose import pose_distance
+    from hybridpm.model.pose import pose_distance
 
     a = np.array([1.0, 2.0, 3.0, 0.2, -0.1, 0.3])
     b = a + [0, 0, 0, 0, 0, 1e-10]

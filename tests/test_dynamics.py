@@ -17,13 +17,13 @@ from hybridpm.dynamics import (
     mass_matrix,
     newton_euler,
 )
-from hybridpm.kinematics import leg_vectors
-from hybridpm.legbodies import LegFrames
-from hybridpm.massprops import LegBody, MassProperties, RigidBody
-from hybridpm.pose import rotation_matrix
-from hybridpm.statics import holding_efforts
-from hybridpm.trajectory import Trajectory, hold, quintic
-from hybridpm.units import si_design, si_linear
+from hybridpm.dynamics.legbodies import LegFrames
+from hybridpm.dynamics.massprops import LegBody, MassProperties, RigidBody
+from hybridpm.dynamics.statics import holding_efforts
+from hybridpm.kinematics.inverse import leg_vectors
+from hybridpm.kinematics.trajectory import Trajectory, hold, quintic
+from hybridpm.model.pose import rotation_matrix
+from hybridpm.model.units import si_design, si_linear
 
 
 def random_motion(design, seed: int, n: int = 64, duration: float = 1.5) -> Trajectory:
@@ -180,7 +180,8 @@ def test_leg_frames_give_the_leg_rotation_of_a_u_joint():
         - si_linear(traj.poses)[:, None, :3]
     )
     adot = (tw[:, None, :3] + np.cross(tw[:, None, 3:], arm))[:, :, None]
-    frames = LegFrames(legs)
+    axes = DEFAULT.derived.act_axes
+    frames = LegFrames(legs, axes)
     udot, omega = frames.rates(adot)
     u = frames.u
     dt = traj.times[2] - traj.times[0]
@@ -195,8 +196,9 @@ def test_leg_frames_give_the_leg_rotation_of_a_u_joint():
     # Derivatives of the rates when the anchors move, against differences in the leg vectors.
     rng = np.random.default_rng(0)
     x, z, h = rng.normal(size=(1, 6, 2, 3)), rng.normal(size=(1, 6, 2, 3)), 1e-6
-    plus, minus = LegFrames(legs[:1] + h * x[:, :, 0]), LegFrames(legs[:1] - h * x[:, :, 0])
-    dpz, domega = LegFrames(legs[:1]).rate_derivatives(x[:, :, :1], z[:, :, :1])
+    plus = LegFrames(legs[:1] + h * x[:, :, 0], axes)
+    minus = LegFrames(legs[:1] - h * x[:, :, 0], axes)
+    dpz, domega = LegFrames(legs[:1], axes).rate_derivatives(x[:, :, :1], z[:, :, :1])
     for got, i in ((dpz, 0), (domega, 1)):
         numeric = (plus.rates(z[:, :, :1])[i] - minus.rates(z[:, :, :1])[i]) / (2 * h)
         np.testing.assert_allclose(got, numeric, atol=1e-6)

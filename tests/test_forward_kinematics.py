@@ -6,7 +6,7 @@ from conftest import DEFAULT, IMIDAS, random_poses, reachable_poses
 from hypothesis import given, settings
 
 from hybridpm import Design, forward_kinematics, inverse_kinematics
-from hybridpm.pose import pose_distance
+from hybridpm.model.pose import pose_distance
 
 APPENDIX_C = np.array(
     [np.radians(105), np.radians(87), np.radians(112.61986495), 1.42929552, 1.0, 1.42929552]
@@ -119,7 +119,7 @@ def test_single_and_batched_solvers_agree_on_every_outcome():
 
 
 def test_a_batch_larger_than_a_chunk_gives_the_same_answers_as_its_parts():
-    from hybridpm.forward import _CHUNK
+    from hybridpm.kinematics.forward import _CHUNK
 
     poses = random_poses(DEFAULT, 300, seed=41)
     reps = np.tile(poses, (_CHUNK // 300 + 2, 1))

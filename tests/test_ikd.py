@@ -10,8 +10,8 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from hybridpm import Design, inverse_kinematics
-from hybridpm.ikd import IKDError, format_ikd, parse_ikd, read_ikd, sample_rows, write_ikd
-from hybridpm.recording import Recording
+from hybridpm.io.ikd import IKDError, format_ikd, parse_ikd, read_ikd, sample_rows, write_ikd
+from hybridpm.io.recording import Recording
 
 finite = st.floats(-1e6, 1e6, allow_nan=False, allow_infinity=False)
 

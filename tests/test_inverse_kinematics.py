@@ -5,7 +5,7 @@ from conftest import DEFAULT, IMIDAS, random_poses, reachable_poses
 from hypothesis import given
 
 from hybridpm import Design, inverse_kinematics, leg_joints, reachability
-from hybridpm.pose import platform_anchors
+from hybridpm.model.pose import platform_anchors
 
 
 def test_imidas_figure_a3_example():

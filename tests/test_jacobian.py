@@ -15,21 +15,20 @@ from hybridpm import (
     inverse_velocity,
     singularity,
 )
-from hybridpm.jacobian import (
+from hybridpm.kinematics.jacobian import (
     LegState,
     constraint_residuals,
     motor_normals,
     pose_rate_from_twist,
     twist_from_pose_rate,
 )
-from hybridpm.pose import euler_rate_matrix, platform_anchors
+from hybridpm.model.pose import euler_rate_matrix, platform_anchors
 
 
 def _residual(design, pose, act):
     state = LegState(design, np.atleast_2d(pose))
-    return constraint_residuals(
-        state, motor_normals(np.atleast_2d(act)[:, :3]), np.atleast_2d(act)[:, 3:]
-    )[0]
+    act = np.atleast_2d(act)
+    return constraint_residuals(design, state, motor_normals(design, act[:, :3]), act[:, 3:])[0]
 
 
 def _central(fun, x, h):

@@ -9,17 +9,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from hybridpm import Design
-from hybridpm.limits import (
-    LEG_PAIRS,
-    check_limits,
-    default_leg_radius,
-    leg_clearances,
-    reachable_grid,
-    reachable_mask,
-    reachable_positions,
-    segment_distance,
-    stewart_counterpart,
-)
+from hybridpm.analysis.interference import LEG_PAIRS, leg_clearances, segment_distance
+from hybridpm.analysis.limits import check_limits, default_leg_radius, stewart_counterpart
+from hybridpm.analysis.reachable import reachable_grid, reachable_mask, reachable_positions
 
 coords = st.floats(-10.0, 10.0)
 points = st.tuples(coords, coords, coords).map(np.array)

@@ -5,7 +5,7 @@ import multiprocessing
 import numpy as np
 
 from hybridpm import Design, inverse_kinematics
-from hybridpm.kinematics import _CHUNK
+from hybridpm.kinematics.inverse import _CHUNK
 from hybridpm.parallel import for_chunks
 
 

@@ -6,8 +6,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from hybridpm import Design, forward_kinematics, inverse_kinematics, leg_joints
-from hybridpm.pose import platform_anchors, pose_distance
-from hybridpm.screw import (
+from hybridpm.kinematics.screw import (
     branch_points,
     branch_screws,
     distance_targets,
@@ -16,6 +15,7 @@ from hybridpm.screw import (
     thesis_forward_kinematics,
     unit_screw,
 )
+from hybridpm.model.pose import platform_anchors, pose_distance
 
 
 def _unit_vectors(rng, n):

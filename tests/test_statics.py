@@ -8,10 +8,10 @@ from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
 from hybridpm import forward_kinematics, inverse_kinematics
-from hybridpm.kinematics import leg_vectors
-from hybridpm.massprops import LegBody, MassProperties, RigidBody
-from hybridpm.pose import rotation_matrix
-from hybridpm.statics import gravity_wrench, holding_efforts, load_wrench, reduced_efforts
+from hybridpm.dynamics.massprops import LegBody, MassProperties, RigidBody
+from hybridpm.dynamics.statics import gravity_wrench, holding_efforts, load_wrench, reduced_efforts
+from hybridpm.kinematics.inverse import leg_vectors
+from hybridpm.model.pose import rotation_matrix
 
 G = 9.81
 MM = 1e-3

@@ -11,10 +11,10 @@ from conftest import DEFAULT
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from hybridpm.cli import main
-from hybridpm.design import ACTUATOR_NAMES
-from hybridpm.jacobian import constraint_jacobians
-from hybridpm.synthesis import (
+from hybridpm.cli.main import main
+from hybridpm.kinematics.jacobian import constraint_jacobians
+from hybridpm.model.legs import ACTUATOR_NAMES
+from hybridpm.synthesis.cassom import (
     enumerate_structures,
     independent_loops,
     mobility,

@@ -18,13 +18,10 @@ from hybridpm import (
     leg_joints,
     reachability,
 )
-from hybridpm.jacobian import SINGULARITY_TOL
-from hybridpm.pose import pose_distance, rotation_angle, rotation_matrix, wrap_angle
-from hybridpm.sweep import THESIS_SWEEPS, sweep
-from hybridpm.tracking import (
-    live_step,
-    track_forward_kinematics,
-)
+from hybridpm.kinematics.jacobian import SINGULARITY_TOL
+from hybridpm.kinematics.sweep import THESIS_SWEEPS, sweep
+from hybridpm.kinematics.tracking import live_step, track_forward_kinematics
+from hybridpm.model.pose import pose_distance, rotation_angle, rotation_matrix, wrap_angle
 
 L = DEFAULT.characteristic_length
 #: The default geometry with limits wide enough to reach the singularities.
@@ -277,7 +274,7 @@ def test_a_singular_start_pose_is_rejected():
 
 def test_the_step_checks_reject_a_far_correction_and_a_det_sign_change():
     # The safety nets of the step control, on one trial step each.
-    from hybridpm.tracking import _State, _Tracker
+    from hybridpm.kinematics.tracking import _State, _Tracker
 
     tracker = _Tracker(DEFAULT, 1e-3, True, 1e-4)
     pose = random_poses(DEFAULT, 1, seed=21)[0]

@@ -7,8 +7,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
-from hybridpm.pose import rotation_matrix
-from hybridpm.trajectory import Trajectory, circle, from_samples, hold, quintic, sine
+from hybridpm.kinematics.trajectory import Trajectory, circle, from_samples, hold, quintic, sine
+from hybridpm.model.pose import rotation_matrix
 
 
 def _central(values: np.ndarray, t: np.ndarray) -> np.ndarray:

@@ -11,25 +11,19 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from hybridpm import Design, forward_kinematics, inverse_kinematics
-from hybridpm.cli import main
-from hybridpm.limits import check_limits, default_leg_radius
-from hybridpm.pose import euler_from_matrix, platform_anchors, rotation_matrix
-from hybridpm.workspace import (
-    BISECTION_STEPS,
-    STUDY_COLUMNS,
-    constant_orientation_workspace,
-    design_study,
+from hybridpm.analysis.accuracy import (
     dexterity,
     error_ellipsoid,
-    orientation_workspace,
-    search_box,
     stewart_forward_jacobian,
     stewart_inverse_jacobian,
     stewart_inverse_kinematics,
-    tilt_limits,
-    tilt_poses,
-    yaw_range,
 )
+from hybridpm.analysis.limits import check_limits, default_leg_radius
+from hybridpm.analysis.orientation import orientation_workspace, tilt_limits, tilt_poses, yaw_range
+from hybridpm.analysis.study import STUDY_COLUMNS, design_study
+from hybridpm.analysis.workspace import BISECTION_STEPS, constant_orientation_workspace, search_box
+from hybridpm.cli.main import main
+from hybridpm.model.pose import euler_from_matrix, platform_anchors, rotation_matrix
 
 # At orientation 0 every leg of a congruent design is the vector t, so the workspace is
 # the set of t with |t| in the piston range and t within the 60 degree spherical-joint

@@ -1,0 +1,144 @@
+"""Accuracy and dexterity, and the Stewart counterpart's kinematics for comparison.
+
+- Accuracy: platform error from actuator errors through the forward Jacobian, as the
+  covariance of the error twist (dx, dy, dz, rx, ry, rz), its ellipsoids, and the worst
+  case when every actuator error is bounded by its sigma.
+- Stewart counterpart: six pistons on the same anchors (IK |A_v - B_v|, Jacobian rows
+  [u, r x u]) with the same limits model (:func:`hybridpm.analysis.limits.stewart_counterpart`).
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..kinematics.inverse import leg_vectors
+from ..kinematics.jacobian import conditioning, forward_jacobian
+from ..model.design import Design
+from ..model.pose import as_batch, rotation_matrix
+
+#: Default actuator errors (1 sigma): 0.01 degree on a motor, 0.01 length unit on a piston.
+DEFAULT_MOTOR_SIGMA = math.radians(0.01)
+DEFAULT_PISTON_SIGMA = 0.01
+
+
+def stewart_inverse_kinematics(design: Design, poses) -> np.ndarray:
+    """Leg lengths |A_v - B_v| of the Stewart counterpart, legs 1..6, (6,) or (N, 6)."""
+    return np.linalg.norm(leg_vectors(design, poses), axis=-1)
+
+
+def stewart_inverse_jacobian(design: Design, poses) -> np.ndarray:
+    """Matrix with leg rates = J^-1 (v, omega) for the Stewart counterpart, (6, 6) or (N, 6, 6).
+
+    Row v is [u_v, (R p_v) x u_v] with u_v the unit leg vector; columns as in
+    :func:`hybridpm.jacobian.constraint_jacobians`.
+    """
+    arr, single = as_batch(poses, 6)
+    d = leg_vectors(design, arr)
+    u = d / np.linalg.norm(d, axis=-1, keepdims=True)
+    arm = np.einsum("nij,vj->nvi", rotation_matrix(arr), design.platform_points)
+    out = np.concatenate([u, np.cross(arm, u)], axis=-1)
+    return out[0] if single else out
+
+
+def stewart_forward_jacobian(design: Design, poses) -> np.ndarray:
+    """Matrix with (v, omega) = J leg rates for the Stewart counterpart, (6, 6) or (N, 6, 6)."""
+    return np.linalg.inv(stewart_inverse_jacobian(design, poses))
+
+
+def dexterity(design: Design, poses, *, stewart: bool = False) -> np.ndarray:
+    """Inverse condition number (0 singular .. 1 isotropic) of the homogeneous inverse
+    Jacobian at poses (6,) or (N, 6); rotations weighted by the characteristic length."""
+    if not stewart:
+        return conditioning(design, poses)[0]
+    h = stewart_inverse_jacobian(design, poses).copy()
+    h[..., :, 3:] /= design.characteristic_length
+    sv = np.linalg.svd(h, compute_uv=False)
+    return sv[..., -1] / sv[..., 0]
+
+
+@dataclass(frozen=True)
+class ErrorEllipsoid:
+    """Platform error from independent actuator errors, to first order.
+
+    Attributes (leading N dropped for one pose)
+    ----------
+    covariance : array (N, 6, 6)
+        Covariance of the error twist (dx, dy, dz, rx, ry, rz): position in length^2,
+        small rotation vector (base frame) in rad^2.
+    position_axes, orientation_axes : arrays (N, 3)
+        Standard deviations along the principal axes, largest first (the semi-axes of
+        the 1-sigma ellipsoids); length and radians.
+    position_directions, orientation_directions : arrays (N, 3, 3)
+        Unit principal directions, as columns in the order of the axes.
+    position_worst, orientation_worst : arrays (N,)
+        Largest position error norm (length) and rotation angle (radians) when every
+        actuator error lies anywhere within +-sigma (the worst corner of that box).
+    """
+
+    covariance: np.ndarray
+    position_axes: np.ndarray
+    position_directions: np.ndarray
+    orientation_axes: np.ndarray
+    orientation_directions: np.ndarray
+    position_worst: np.ndarray
+    orientation_worst: np.ndarray
+
+
+def _sigma(name: str, value: float) -> float:
+    s = float(value)
+    if not (math.isfinite(s) and s >= 0.0):
+        raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
+    return s
+
+
+_CORNERS = np.array(list(itertools.product((-1.0, 1.0), repeat=6))).T  # (6, 64)
+
+
+def error_ellipsoid(
+    design: Design,
+    poses,
+    motor_sigma: float = DEFAULT_MOTOR_SIGMA,
+    piston_sigma: float = DEFAULT_PISTON_SIGMA,
+    *,
+    stewart: bool = False,
+) -> ErrorEllipsoid:
+    """Error ellipsoids of the platform at poses (6,) or (N, 6).
+
+    Parameters
+    ----------
+    motor_sigma : float
+        Standard deviation of each motor angle (radians).
+    piston_sigma : float
+        Standard deviation of each piston length (length).
+    stewart : bool
+        For the Stewart counterpart: six pistons, all with ``piston_sigma``
+        (``motor_sigma`` is not used).
+
+    The error twist is J dq with J the forward Jacobian
+    (:func:`hybridpm.jacobian.forward_jacobian`), so its covariance is J S J^T with
+    S = diag(sigma^2).  Raises ``numpy.linalg.LinAlgError`` at a singular pose.
+    """
+    ms, ps = _sigma("motor_sigma", motor_sigma), _sigma("piston_sigma", piston_sigma)
+    arr, single = as_batch(poses, 6)
+    if stewart:
+        J = stewart_forward_jacobian(design, arr)
+        sigma = np.full(6, ps)
+    else:
+        J = forward_jacobian(design, arr)
+        sigma = np.array([ms] * 3 + [ps] * 3)
+    Js = J * sigma
+    cov = Js @ np.swapaxes(Js, -1, -2)
+    fields = []
+    for block in (slice(0, 3), slice(3, 6)):
+        val, vec = np.linalg.eigh(cov[:, block, block])
+        fields += [np.sqrt(np.maximum(val[:, ::-1], 0.0)), vec[:, :, ::-1]]
+    corners = Js @ _CORNERS  # (N, 6, 64): error twists at the corners of the box
+    worst = [np.linalg.norm(corners[:, b], axis=1).max(axis=1) for b in (slice(0, 3), slice(3, 6))]
+    out = [cov, *fields, *worst]
+    if single:
+        out = [f[0] for f in out]
+    return ErrorEllipsoid(*out)

@@ -1,0 +1,167 @@
+"""Design studies: the workspace, accuracy and dexterity figures of designs over a grid of
+inner and outer radii (thesis chapter 6), computed in parallel."""
+
+from __future__ import annotations
+
+import math
+import multiprocessing
+import os
+from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+
+import numpy as np
+
+from ..model.design import Design
+from .accuracy import DEFAULT_MOTOR_SIGMA, DEFAULT_PISTON_SIGMA, dexterity, error_ellipsoid
+from .inputs import Progress, count_arg
+from .orientation import orientation_workspace
+from .workspace import constant_orientation_workspace
+
+#: Roll angle (radians) of the second, tilted workspace of a design study.
+STUDY_ROLL = math.radians(15.0)
+#: Columns of a design-study row, in order.
+STUDY_COLUMNS = (
+    "inner_radius",
+    "outer_radius",
+    "stroke",
+    "volume",
+    "volume_error",
+    "volume_roll15",
+    "orientation_fraction",
+    "yaw_low_deg",
+    "yaw_high_deg",
+    "yaw_span_deg",
+    "min_tilt_deg",
+    "piston_position_error",
+    "piston_orientation_error_deg",
+    "motor_position_error",
+    "motor_orientation_error_deg",
+    "dexterity_reset",
+    "dexterity_mean",
+)
+
+
+def study_design(
+    design: Design,
+    resolution: int = 24,
+    motor_sigma: float = DEFAULT_MOTOR_SIGMA,
+    piston_sigma: float = DEFAULT_PISTON_SIGMA,
+    leg_radius: float | None = None,
+    *,
+    stewart: bool = False,
+) -> dict:
+    """The design-study figures of one design, keyed by ``STUDY_COLUMNS``.
+
+    Workspace volume at orientation 0 (with its error estimate) and at roll
+    ``STUDY_ROLL``; at the reset position: the reachable share of all orientations
+    (16^3 grid), the yaw range and the smallest of the largest tilts over 36 directions;
+    at the reset pose the 1-sigma errors (largest semi-axes) caused by the pistons alone
+    and by the motors alone (inf where the Jacobian is singular, NaN for the motors of a
+    Stewart platform); dexterity at the reset
+    pose and its mean over the reachable grid nodes at orientation 0.
+    """
+    opts = {"leg_radius": leg_radius, "stewart": stewart}
+    ws = constant_orientation_workspace(design, resolution=resolution, **opts)
+    tilted = constant_orientation_workspace(design, (STUDY_ROLL, 0.0, 0.0), resolution, **opts)
+    ow = orientation_workspace(design, resolution=16, directions=36, **opts)
+    reset = design.reset_pose
+    errors = []
+    for ms, ps in ((0.0, piston_sigma), (motor_sigma, 0.0)):
+        if stewart and ps == 0.0:
+            errors += [math.nan, math.nan]  # a Stewart platform has no motors
+            continue
+        try:
+            e = error_ellipsoid(design, reset, ms, ps, stewart=stewart)
+            errors += [float(e.position_axes[0]), math.degrees(e.orientation_axes[0])]
+        except np.linalg.LinAlgError:
+            errors += [math.inf, math.inf]
+    poses = ws.poses()
+    dex = dexterity(design, poses, stewart=stewart) if len(poses) else np.array([np.nan])
+    deg = math.degrees
+    yr = ow.yaw_range
+    values = [
+        design.inner_radius,
+        design.outer_radius,
+        design.stroke,
+        ws.volume,
+        ws.volume_error,
+        tilted.volume,
+        ow.fraction,
+        deg(yr.low),
+        deg(yr.high),
+        deg(yr.high - yr.low),
+        deg(float(np.min(ow.max_tilt))),
+        *errors,
+        float(dexterity(design, reset, stewart=stewart)),
+        float(np.mean(dex)),
+    ]
+    return dict(zip(STUDY_COLUMNS, values, strict=True))
+
+
+def _study_task(args: tuple) -> dict:
+    design, kwargs = args
+    return study_design(design, **kwargs)
+
+
+def design_study(
+    inner_radii: Sequence[float],
+    outer_radii: Sequence[float],
+    stroke: float = 2000.0,
+    *,
+    resolution: int = 24,
+    motor_sigma: float = DEFAULT_MOTOR_SIGMA,
+    piston_sigma: float = DEFAULT_PISTON_SIGMA,
+    leg_radius: float | None = None,
+    stewart: bool = False,
+    workers: int | None = None,
+    progress: Progress | None = None,
+) -> list[dict]:
+    """:func:`study_design` over every pair of radii with outer > inner, in parallel.
+
+    Parameters
+    ----------
+    inner_radii, outer_radii : sequences of float
+        Radii to combine; pairs with outer <= inner are skipped.
+    workers : int, optional
+        Processes to use (default: the CPU count); 1 runs in this process.  Workers are
+        spawned, so a script that calls this must keep its top-level work under
+        ``if __name__ == "__main__":``.
+    progress : callable(done, total), optional
+        Called after each design.
+
+    Returns
+    -------
+    list of dict
+        One row per design, in the order inner radius, then outer radius.
+    """
+    inner = [float(r) for r in inner_radii]
+    outer = [float(r) for r in outer_radii]
+    designs = [Design(a, b, stroke) for a in inner for b in outer if b > a]
+    if not designs:
+        raise ValueError("no pair of radii with outer_radius > inner_radius")
+    count = (os.cpucount_arg() or 1) if workers is None else count_arg("workers", workers, 1)
+    kwargs = {
+        "resolution": resolution,
+        "motor_sigma": motor_sigma,
+        "piston_sigma": piston_sigma,
+        "leg_radius": leg_radius,
+        "stewart": stewart,
+    }
+    tasks = [(d, kwargs) for d in designs]
+    rows: list[dict | None] = [None] * len(tasks)
+    if count == 1:
+        for i, task in enumerate(tasks):
+            rows[i] = _study_task(task)
+            if progress:
+                progress(i + 1, len(tasks))
+        return rows
+    # Spawned, not forked, workers: a fork would inherit the thread pool of
+    # hybridpm.parallel without its threads, and the first chunked check would hang.
+    context = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(max_workers=min(count, len(tasks)), mp_context=context) as pool:
+        futures = {pool.submit(_study_task, task): i for i, task in enumerate(tasks)}
+        for done, future in enumerate(as_completed(futures), start=1):
+            rows[futures[future]] = future.result()
+            if progress:
+                progress(done, len(tasks))
+    return rows

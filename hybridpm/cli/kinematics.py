@@ -1,0 +1,86 @@
+"""``hybridpm ik`` and ``hybridpm fk``: inverse and forward kinematics of one pose."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..kinematics.forward import forward_kinematics
+from ..kinematics.inverse import inverse_kinematics, reachability
+from ..model.units import actuators_from_display, actuators_to_display
+from .common import (
+    UsageError,
+    add_design_arguments,
+    design_from,
+    emit,
+    fmt,
+    pose_from_degrees,
+    pose_to_degrees,
+)
+
+
+def register(sub) -> None:
+    """Add the ``ik`` and ``fk`` sub-commands."""
+    ik = sub.add_parser("ik", help="actuator values for a pose")
+    add_design_arguments(ik)
+    ik.add_argument(
+        "--pose",
+        type=float,
+        nargs=6,
+        required=True,
+        metavar=("X", "Y", "Z", "ROLL", "PITCH", "YAW"),
+    )
+    ik.add_argument("--json", action="store_true")
+    ik.set_defaults(run=_run_ik)
+
+    fk = sub.add_parser("fk", help="platform pose for actuator values")
+    add_design_arguments(fk)
+    fk.add_argument("--motors", type=float, nargs=3, required=True, metavar=("M1", "M2", "M3"))
+    fk.add_argument("--pistons", type=float, nargs=3, required=True, metavar=("P1", "P2", "P3"))
+    fk.add_argument("--guess", type=float, nargs=6, metavar=("X", "Y", "Z", "ROLL", "PITCH", "YAW"))
+    fk.add_argument("--all", action="store_true", help="every assembly mode found")
+    fk.add_argument("--json", action="store_true")
+    fk.set_defaults(run=_run_fk)
+
+
+def _run_ik(args) -> int:
+    design = design_from(args)
+    pose = pose_from_degrees(args.pose)
+    shown = actuators_to_display(inverse_kinematics(design, pose))
+    reach = reachability(design, pose)
+    motors = [float(v) for v in shown[:3]]
+    pistons = [float(v) for v in shown[3:]]
+    ok = bool(reach.ok[0])
+    lines = [f"motors (deg): {fmt(motors)}", f"pistons: {fmt(pistons)}"]
+    lines.append("reachable" if ok else "unreachable: " + "; ".join(reach.reasons(0)))
+    emit({"motors_deg": motors, "pistons": pistons, "reachable": ok}, args.json, "\n".join(lines))
+    return 0
+
+
+def _run_fk(args) -> int:
+    design = design_from(args)
+    act = actuators_from_display(np.concatenate([args.motors, args.pistons]))
+    if not np.all(np.isfinite(act)):
+        raise UsageError("actuator values must be finite")
+    guess = None if args.guess is None else pose_from_degrees(args.guess)
+    if args.all:
+        res = forward_kinematics(design, act, guess, all_modes=True)
+        poses = [pose_to_degrees(p) for p in res.pose]
+        text = f"{len(poses)} assembly modes\n" + "\n".join(fmt(p) for p in poses)
+        emit({"poses": poses, "converged": bool(len(poses))}, args.json, text)
+        return 0 if poses else 1
+    res = forward_kinematics(design, act, guess)
+    pose = pose_to_degrees(res.pose) if res.converged else None
+    payload = {
+        "pose": pose,
+        "converged": res.converged,
+        "iterations": res.iterations,
+        "residual": res.residual,
+        "status": res.status,
+    }
+    text = (
+        f"pose (x y z roll pitch yaw, deg): {fmt(pose)}"
+        if res.converged
+        else f"no solution: {res.status}"
+    ) + f"\niterations {res.iterations}, residual {res.residual:.3g}"
+    emit(payload, args.json, text)
+    return 0 if res.converged else 1

@@ -1,0 +1,1 @@
+"""Files: the ``.ikd`` format (:mod:`.ikd`) and the bounded recording (:mod:`.recording`)."""

@@ -1,0 +1,247 @@
+"""The ``.ikd`` file format (inverse kinematic data), written by the app and read back.
+
+An ``.ikd`` file is text that a person can read and ``numpy.loadtxt`` can load::
+
+    # hybridpm ikd 1
+    # inner_radius: 1000 mm
+    # outer_radius: 1500 mm
+    # max_stroke: 2000 mm
+    # units: time s, x y z mm, roll pitch yaw deg, motors deg, pistons mm
+    # time x y z roll pitch yaw motor1 motor2 motor3 piston1 piston2 piston3
+    0.0 0.0 0.0 2000.0 0.0 0.0 0.0 90.0 90.0 90.0 2000.0 2000.0 2000.0
+
+The first line names the format and its version; the next three give the construction
+parameters, then the units and the column names.  Every sample line holds 13 numbers
+separated by spaces, written in the shortest form that reads back to the same float, so
+a file round-trips exactly.  Times never decrease.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+import os
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..model.design import Design
+
+MAGIC = "# hybridpm ikd"
+VERSION = 1
+COLUMNS = "time x y z roll pitch yaw motor1 motor2 motor3 piston1 piston2 piston3".split()
+UNITS = "time s, x y z mm, roll pitch yaw deg, motors deg, pistons mm"
+_PARAMETERS = ("inner_radius", "outer_radius", "max_stroke")
+
+
+class IKDError(ValueError):
+    """A malformed ``.ikd`` file: ``line`` (1-based) and ``reason``."""
+
+    def __init__(self, line: int, reason: str):
+        super().__init__(f"line {line}: {reason}")
+        self.line = line
+        self.reason = reason
+
+
+@dataclass(frozen=True)
+class IKDData:
+    """The contents of an ``.ikd`` file.
+
+    Attributes
+    ----------
+    inner_radius, outer_radius, stroke : float
+        Construction parameters (mm).
+    samples : array (M, 13)
+        time (s), x, y, z (mm), roll, pitch, yaw (deg), motors 1-3 (deg), pistons 1-3 (mm).
+    """
+
+    inner_radius: float
+    outer_radius: float
+    stroke: float
+    samples: np.ndarray
+
+    @property
+    def times(self) -> np.ndarray:
+        """Sample times (s), shape (M,)."""
+        return self.samples[:, 0]
+
+    @property
+    def poses(self) -> np.ndarray:
+        """Poses in radians (x, y, z mm; roll, pitch, yaw rad), shape (M, 6)."""
+        out = self.samples[:, 1:7].copy()
+        out[:, 3:] = np.radians(out[:, 3:])
+        return out
+
+    @property
+    def actuators(self) -> np.ndarray:
+        """Actuator vectors in radians and mm, shape (M, 6)."""
+        out = self.samples[:, 7:13].copy()
+        out[:, :3] = np.radians(out[:, :3])
+        return out
+
+    def design(self) -> Design:
+        """The Design of the recorded construction parameters."""
+        return Design(self.inner_radius, self.outer_radius, self.stroke)
+
+
+def sample_rows(times, poses, actuators) -> np.ndarray:
+    """Sample rows (M, 13) in file units from times (M,), poses (M, 6) and actuators (M, 6)
+    in radians and mm."""
+    poses = np.atleast_2d(np.asarray(poses, dtype=float))
+    actuators = np.atleast_2d(np.asarray(actuators, dtype=float))
+    rows = np.empty((poses.shape[0], 13))
+    rows[:, 0] = times
+    rows[:, 1:4] = poses[:, :3]
+    rows[:, 4:7] = np.degrees(poses[:, 3:])
+    rows[:, 7:10] = np.degrees(actuators[:, :3])
+    rows[:, 10:13] = actuators[:, 3:]
+    return rows
+
+
+def format_ikd(design: Design, samples) -> str:
+    """The text of an ``.ikd`` file for ``design`` and sample rows (M, 13) in file units."""
+    samples = np.asarray(samples, dtype=float).reshape(-1, 13)
+    if not np.all(np.isfinite(samples)):
+        raise ValueError("samples must be finite")
+    header = [
+        f"{MAGIC} {VERSION}",
+        f"# inner_radius: {design.inner_radius!r} mm",
+        f"# outer_radius: {design.outer_radius!r} mm",
+        f"# max_stroke: {design.stroke!r} mm",
+        f"# units: {UNITS}",
+        "# " + " ".join(COLUMNS),
+    ]
+    # repr gives the shortest decimal that reads back to the same float.
+    body = [" ".join(map(repr, row)) for row in samples.tolist()]
+    return "\n".join(header + body) + "\n"
+
+
+def write_ikd(path: str | os.PathLike, design: Design, samples) -> None:
+    """Write an ``.ikd`` file (see :func:`format_ikd`)."""
+    with open(path, "w", encoding="utf-8", newline="\n") as fh:
+        fh.write(format_ikd(design, samples))
+
+
+def read_ikd(source) -> IKDData:
+    """Read an ``.ikd`` file from a path, bytes, or an open text file.
+
+    Raises :class:`IKDError` with the line number and the reason for a malformed file.
+    """
+    if isinstance(source, bytes):
+        try:
+            text = source.decode("utf-8")
+        except UnicodeDecodeError as exc:
+            line = source[: exc.start].count(b"\n") + 1
+            raise IKDError(line, "not UTF-8 text") from None
+        return parse_ikd(text)
+    if isinstance(source, (str, os.PathLike)):
+        with open(source, "rb") as fh:
+            return read_ikd(fh.read())
+    if isinstance(source, io.TextIOBase):
+        return parse_ikd(source.read())
+    raise TypeError(f"cannot read an .ikd file from {type(source).__name__}")
+
+
+def parse_ikd(text: str) -> IKDData:
+    """Parse the text of an ``.ikd`` file (see :func:`read_ikd`)."""
+    lines = text.splitlines()
+    if not lines:
+        raise IKDError(1, "the file is empty")
+    first = lines[0].strip()
+    if not first.startswith(MAGIC):
+        raise IKDError(1, f"expected the header {MAGIC!r} {VERSION}, found {first[:40]!r}")
+    version = first[len(MAGIC) :].strip()
+    if version != str(VERSION):
+        raise IKDError(1, f"unsupported format version {version!r} (this reader knows {VERSION})")
+    params: dict[str, float] = {}
+    body = len(lines)
+    columns_seen = False
+    for index in range(1, len(lines)):
+        line = lines[index].strip()
+        if not line:
+            continue
+        if not line.startswith("#"):
+            body = index
+            break
+        columns_seen |= _header_line(index + 1, line[1:].strip(), params)
+    if not columns_seen:
+        raise IKDError(min(body + 1, len(lines)), "missing the column-name line before the samples")
+    missing = [p for p in _PARAMETERS if p not in params]
+    if missing:
+        raise IKDError(body, f"missing header field {missing[0]!r}")
+    try:
+        Design(params["inner_radius"], params["outer_radius"], params["max_stroke"])
+    except ValueError as exc:
+        raise IKDError(2, f"invalid construction parameters: {exc}") from None
+    samples = _samples(lines, body)
+    return IKDData(params["inner_radius"], params["outer_radius"], params["max_stroke"], samples)
+
+
+def _samples(lines: list[str], body: int) -> np.ndarray:
+    """Sample rows from ``lines[body:]``: numpy's parser first, line by line for the error."""
+    text = "\n".join(lines[body:])
+    if not text.strip():
+        return np.empty((0, 13))
+    try:
+        with np.errstate(invalid="ignore"):
+            samples = np.loadtxt(io.StringIO(text), comments=None, ndmin=2)
+        if (
+            samples.shape[1] == 13
+            and np.all(np.isfinite(samples))
+            and np.all(np.diff(samples[:, 0]) >= 0)
+        ):
+            return samples
+    except ValueError:
+        pass
+    previous = None
+    for number in range(body + 1, len(lines) + 1):
+        line = lines[number - 1].strip()
+        if not line:
+            continue
+        if line.startswith("#"):
+            raise IKDError(number, "header line after the samples")
+        previous = _sample_line(number, line, previous)[0]
+    raise AssertionError("numpy rejected samples that the line parser accepts")  # pragma: no cover
+
+
+def _header_line(number: int, content: str, params: dict[str, float]) -> bool:
+    """Take one header line; True if it is the column-name line."""
+    if content.split() == COLUMNS:
+        return True
+    key, sep, value = content.partition(":")
+    key = key.strip()
+    if not sep:
+        if len(content.split()) == len(COLUMNS):
+            raise IKDError(number, "column names must be: " + " ".join(COLUMNS))
+        return False  # a free comment
+    if key in _PARAMETERS:
+        parts = value.split()
+        if len(parts) != 2 or parts[1] != "mm":
+            raise IKDError(number, f"{key} must be a number followed by 'mm'")
+        try:
+            params[key] = float(parts[0])
+        except ValueError:
+            raise IKDError(number, f"{key} is not a number: {parts[0]!r}") from None
+        if not math.isfinite(params[key]):
+            raise IKDError(number, f"{key} is not finite")
+    return False
+
+
+def _sample_line(number: int, line: str, previous_time: float | None) -> list[float]:
+    fields = line.split()
+    if len(fields) != len(COLUMNS):
+        raise IKDError(number, f"expected {len(COLUMNS)} numbers, found {len(fields)}")
+    values = []
+    for name, field in zip(COLUMNS, fields, strict=True):
+        try:
+            v = float(field)
+        except ValueError:
+            raise IKDError(number, f"{name} is not a number: {field!r}") from None
+        if not math.isfinite(v):
+            raise IKDError(number, f"{name} is not finite: {field!r}")
+        values.append(v)
+    if previous_time is not None and values[0] < previous_time:
+        raise IKDError(
+            number, f"time {values[0]!r} is before the previous sample's {previous_time!r}"
+        )
+    return values
