@@ -6,9 +6,8 @@ import numpy as np
 import viser
 
 from hybridpm import Design, quaternion
+from hybridpm.model import meshes
 from hybridpm.model.pose import platform_anchors
-
-from . import meshes
 
 #: Colours of successive ghosts (cycled).
 GHOST_COLORS = ((168, 85, 247), (14, 165, 233), (236, 72, 153), (234, 179, 8), (20, 184, 166))

@@ -32,8 +32,8 @@ from hybridpm.analysis.accuracy import DEFAULT_PISTON_SIGMA, ErrorEllipsoid, err
 from hybridpm.analysis.limits import LEG_RADIUS_PER_STROKE
 from hybridpm.analysis.orientation import YawRange, yaw_range
 from hybridpm.analysis.workspace import PositionWorkspace, constant_orientation_workspace
+from hybridpm.model import meshes
 
-from . import meshes
 from .history_plot import add_actuator_chart, chart_data, display_actuators
 from .throttle import Throttle
 

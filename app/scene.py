@@ -12,10 +12,9 @@ import numpy as np
 import viser
 
 from hybridpm import Design, quaternion
+from hybridpm.model import meshes
 from hybridpm.model.legs import ACTUATOR_LEGS, ACTUATOR_NAMES, MOTOR_LEGS
 from hybridpm.model.pose import platform_anchors
-
-from . import meshes
 
 MOTOR_COLOR = (52, 110, 200)
 SLEEVE_COLOR = (34, 70, 130)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 
 import numpy as np
 
@@ -37,9 +38,28 @@ def design_from(args: argparse.Namespace) -> Design:
     return Design(**kwargs)
 
 
-def emit(payload: dict, as_json: bool, text: str) -> None:
-    """Print ``payload`` as JSON or ``text`` for people."""
-    print(json.dumps(payload) if as_json else text)
+def emit(payload, as_json: bool, text: str) -> None:
+    """Print ``payload`` as JSON or ``text`` for people.
+
+    The JSON is always valid: NaN and infinities (not JSON numbers) are written as null.
+    """
+    print(json.dumps(json_safe(payload), allow_nan=False) if as_json else text)
+
+
+def json_safe(value):
+    """``value`` with every non-finite float replaced by None, numpy scalars and arrays as
+    Python numbers and lists (for :func:`json.dumps`)."""
+    if isinstance(value, dict):
+        return {k: json_safe(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [json_safe(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return json_safe(value.tolist())
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
 
 
 def fmt(values) -> str:

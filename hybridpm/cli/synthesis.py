@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import json
-
 from ..synthesis.cassom import PLATFORM_SHAPES, Structure, enumerate_structures, synthesize
 from .common import UsageError, emit
 
@@ -53,7 +51,7 @@ def _run_synth(args) -> int:
             for s in found
         ]
         if args.json:
-            print(json.dumps([s.as_dict() for s in found]))
+            emit([s.as_dict() for s in found], True, "")
         else:
             print("\n".join(lines))
         return 0

@@ -13,9 +13,9 @@ from io import BytesIO
 import numpy as np
 import pytest
 from browser import number_box, open_page, open_tab, set_number, wait_for
-from conftest import DEFAULT, reachable_poses
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from support import DEFAULT, reachable_poses
 
 from app.panel_dynamics import MAX_SAMPLES, live_efforts
 from app.panel_synthesis import MAX_LISTED

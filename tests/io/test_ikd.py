@@ -4,10 +4,10 @@ import io
 
 import numpy as np
 import pytest
-from conftest import DEFAULT, random_poses
 from hypothesis import given
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
+from support import DEFAULT, random_poses
 
 from hybridpm import Design, inverse_kinematics
 from hybridpm.io.ikd import IKDError, format_ikd, parse_ikd, read_ikd, sample_rows, write_ikd

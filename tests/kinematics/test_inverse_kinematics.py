@@ -1,8 +1,8 @@
 """Closed-form inverse kinematics, leg joints and reachability."""
 
 import numpy as np
-from conftest import DEFAULT, IMIDAS, random_poses, reachable_poses
 from hypothesis import given
+from support import DEFAULT, IMIDAS, random_poses, reachable_poses
 
 from hybridpm import Design, inverse_kinematics, leg_joints, reachability
 from hybridpm.model.pose import platform_anchors

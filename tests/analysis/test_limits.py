@@ -4,9 +4,9 @@ import math
 
 import numpy as np
 import pytest
-from conftest import DEFAULT, IMIDAS
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from support import DEFAULT, IMIDAS
 
 from hybridpm import Design
 from hybridpm.analysis.interference import LEG_PAIRS, leg_clearances, segment_distance

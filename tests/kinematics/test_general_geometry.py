@@ -12,10 +12,10 @@ import math
 
 import numpy as np
 import pytest
-from conftest import DEFAULT, random_poses
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
+from support import DEFAULT, perturbed, random_poses
 
 from hybridpm import (
     Design,
@@ -34,26 +34,6 @@ from hybridpm.model.derived import axis_frames
 from hybridpm.model.design import LegGeometry
 from hybridpm.model.legs import BRANCH_ANGLES, RADIAL_AXES, ring_points
 from hybridpm.model.pose import euler_from_matrix, rotation_matrix
-
-
-def perturbed(design: Design, seed: int, size: float = 0.01, offsets: bool = True) -> Design:
-    """``design`` built with errors: points moved by about ``size`` of the outer radius
-    (platform anchors off their plane too), axes tilted by about ``size`` rad, offsets."""
-    rng = np.random.default_rng(seed)
-    r = design.outer_radius
-    axes = RADIAL_AXES + rng.normal(0.0, size, (6, 3))
-    return design.with_changes(
-        geometry=LegGeometry(
-            base_points=design.base_points + rng.normal(0.0, size * r, (6, 3)),
-            platform_points=design.platform_points + rng.normal(0.0, size * r, (6, 3)),
-            joint_axes=axes,
-            actuator_offsets=(
-                np.concatenate([rng.normal(0.0, size, 3), rng.normal(0.0, size * r, 3)])
-                if offsets
-                else None
-            ),
-        )
-    )
 
 
 def reference_ik(design: Design, poses) -> np.ndarray:

@@ -6,9 +6,9 @@ import math
 
 import numpy as np
 import pytest
-from conftest import DEFAULT, IMIDAS, random_poses
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from support import DEFAULT, IMIDAS, random_poses
 
 from hybridpm import Design, forward_kinematics, inverse_kinematics
 from hybridpm.analysis.accuracy import (

@@ -4,10 +4,10 @@ import math
 
 import numpy as np
 import pytest
-from conftest import DEFAULT, IMIDAS, pose_box, random_poses, well_posed
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from scipy.optimize import brentq
+from support import DEFAULT, IMIDAS, pose_box, random_poses, well_posed
 
 from hybridpm import (
     Design,

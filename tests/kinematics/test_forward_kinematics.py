@@ -2,8 +2,8 @@
 
 import numpy as np
 import pytest
-from conftest import DEFAULT, IMIDAS, random_poses, reachable_poses
 from hypothesis import given, settings
+from support import DEFAULT, IMIDAS, random_poses, reachable_poses
 
 from hybridpm import Design, forward_kinematics, inverse_kinematics
 from hybridpm.model.pose import pose_distance

@@ -1,8 +1,8 @@
 """Jacobians against finite differences, velocity round trips and singularity classes."""
 
 import numpy as np
-from conftest import DEFAULT, IMIDAS, random_poses, reachable_poses
 from hypothesis import given, settings
+from support import DEFAULT, IMIDAS, random_poses, reachable_poses
 
 from hybridpm import (
     conditioning,

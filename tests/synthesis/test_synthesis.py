@@ -7,9 +7,9 @@ from fractions import Fraction
 
 import numpy as np
 import pytest
-from conftest import DEFAULT
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from support import DEFAULT
 
 from hybridpm.cli.main import main
 from hybridpm.kinematics.jacobian import constraint_jacobians

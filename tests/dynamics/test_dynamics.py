@@ -2,10 +2,10 @@
 
 import numpy as np
 import pytest
-from conftest import DEFAULT, IMIDAS, random_poses, well_posed
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.integrate import cumulative_trapezoid, simpson
+from support import DEFAULT, IMIDAS, random_poses, well_posed
 from test_statics import MM, _random_massprops
 
 from hybridpm import forward_jacobian, inverse_kinematics

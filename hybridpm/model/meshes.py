@@ -1,4 +1,4 @@
-"""Geometry of the mechanism's parts, built with trimesh in mm with z up.
+"""Shapes of the mechanism's parts (trimesh, in the design unit, z up), for drawing and export.
 
 Moving parts are unit shapes placed by a pose and a scale at draw time: ``unit_rod`` runs
 from z = 0 to z = 1 with radius 1, so scale (r, r, L) makes a rod of radius r and length L.
@@ -9,8 +9,8 @@ from __future__ import annotations
 import numpy as np
 import trimesh
 
-from hybridpm import Design
-from hybridpm.model.legs import MOTOR_LEGS, RADIAL_AXES
+from .design import Design
+from .legs import MOTOR_LEGS
 
 
 def unit_rod(sections: int = 24) -> trimesh.Trimesh:
@@ -52,7 +52,7 @@ def universal_joints(design: Design) -> trimesh.Trimesh:
     """The six U-joint blocks, and on the inner legs the motor bodies on the radial axes."""
     s = sizes(design)
     parts = []
-    for v, (point, axis) in enumerate(zip(design.base_points, RADIAL_AXES, strict=True)):
+    for v, (point, axis) in enumerate(zip(design.base_points, design.derived.joint_axes, strict=True)):
         block = trimesh.creation.box(extents=[2 * s["joint"]] * 3)
         block.apply_translation(point)
         parts.append(block)

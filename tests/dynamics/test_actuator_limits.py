@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from conftest import DEFAULT
+from support import DEFAULT
 
 from hybridpm.dynamics.actuator_limits import ActuatorLimits, check_actuators
 from hybridpm.dynamics.inverse import DynamicsResult, inverse_dynamics

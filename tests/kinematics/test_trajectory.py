@@ -2,10 +2,10 @@
 
 import numpy as np
 import pytest
-from conftest import DEFAULT, random_poses
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
+from support import DEFAULT, random_poses
 
 from hybridpm.kinematics.trajectory import Trajectory, circle, from_samples, hold, quintic, sine
 from hybridpm.model.pose import rotation_matrix

@@ -1,9 +1,9 @@
 """The thesis's screw formulation against the pose-based model and solver."""
 
 import numpy as np
-from conftest import DEFAULT, IMIDAS, random_poses, reachable_poses
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from support import DEFAULT, IMIDAS, random_poses, reachable_poses
 
 from hybridpm import Design, forward_kinematics, inverse_kinematics, leg_joints
 from hybridpm.kinematics.screw import (

@@ -2,10 +2,10 @@
 
 import numpy as np
 import pytest
-from conftest import DEFAULT, IMIDAS, random_poses, reachable_poses
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
+from support import DEFAULT, IMIDAS, random_poses, reachable_poses
 
 from hybridpm import forward_kinematics, inverse_kinematics
 from hybridpm.dynamics.massprops import LegBody, MassProperties, RigidBody

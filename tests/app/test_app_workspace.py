@@ -15,10 +15,10 @@ from collections import Counter
 import numpy as np
 import pytest
 from browser import open_page, open_tab, wait_for
-from conftest import DEFAULT, reachable_poses
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy import ndimage
+from support import DEFAULT, reachable_poses
 from viser.transforms import SO3
 
 from app.panel_workspace import (

@@ -1,0 +1,68 @@
+"""Shared test data: the thesis designs, random well-posed poses, perturbed machines."""
+
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import assume
+from hypothesis import strategies as st
+
+from hybridpm import Design, conditioning, reachability
+from hybridpm.model.design import LegGeometry
+from hybridpm.model.legs import RADIAL_AXES
+
+DEFAULT = Design(1000.0, 1500.0, 2000.0)
+IMIDAS = Design(1500.0, 2000.0, 4000.0)
+
+
+def pose_box(design: Design) -> tuple[np.ndarray, np.ndarray]:
+    """Bounds of the random poses: a box around the reset pose."""
+    s = design.stroke
+    hi = np.array([0.3 * s, 0.3 * s, 1.3 * s, 0.35, 0.35, 0.8])
+    lo = -hi
+    lo[2] = 0.7 * s
+    return lo, hi
+
+
+def well_posed(design: Design, poses) -> np.ndarray:
+    """Reachable and away from singularities."""
+    return reachability(design, poses).ok & (np.atleast_1d(conditioning(design, poses)[0]) > 1e-2)
+
+
+@st.composite
+def reachable_poses(draw, design: Design = DEFAULT):
+    """Hypothesis strategy: well-posed poses (6,) of ``design``."""
+    lo, hi = pose_box(design)
+    pose = np.array([draw(st.floats(a, b)) for a, b in zip(lo, hi, strict=True)])
+    assume(well_posed(design, pose)[0])
+    return pose
+
+
+def random_poses(design: Design, n: int, seed: int = 0) -> np.ndarray:
+    """``n`` well-posed poses drawn uniformly in :func:`pose_box`."""
+    rng = np.random.default_rng(seed)
+    lo, hi = pose_box(design)
+    found = np.empty((0, 6))
+    while len(found) < n:
+        cand = rng.uniform(lo, hi, (4 * n, 6))
+        found = np.concatenate([found, cand[well_posed(design, cand)]])
+    return found[:n]
+
+
+def perturbed(design: Design, seed: int, size: float = 0.01, offsets: bool = True) -> Design:
+    """``design`` built with errors: points moved by about ``size`` of the outer radius
+    (platform anchors off their plane too), axes tilted by about ``size`` rad, offsets."""
+    rng = np.random.default_rng(seed)
+    r = design.outer_radius
+    axes = RADIAL_AXES + rng.normal(0.0, size, (6, 3))
+    return design.with_changes(
+        geometry=LegGeometry(
+            base_points=design.base_points + rng.normal(0.0, size * r, (6, 3)),
+            platform_points=design.platform_points + rng.normal(0.0, size * r, (6, 3)),
+            joint_axes=axes,
+            actuator_offsets=(
+                np.concatenate([rng.normal(0.0, size, 3), rng.normal(0.0, size * r, 3)])
+                if offsets
+                else None
+            ),
+        )
+    )
