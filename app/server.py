@@ -8,7 +8,9 @@ import viser
 
 from hybridpm import Design
 
+from .jobs import Scheduler
 from .session import DEFAULT_DESIGN, Session
+from .surface import Surface
 
 
 class HybridApp:
@@ -28,6 +30,7 @@ class HybridApp:
         self.design = design
         self.sessions: dict[int, Session] = {}
         self._lock = threading.Lock()
+        self.scheduler = Scheduler()
         self.server = viser.ViserServer(host=host, port=port, label="hybridpm", verbose=False)
         self.server.gui.set_panel_label("hybridpm")
         self.server.on_client_connect(self._connect)
@@ -46,7 +49,7 @@ class HybridApp:
         return f"http://{self.host}:{self.port}"
 
     def _connect(self, client: viser.ClientHandle) -> None:
-        session = Session(client, self.design)
+        session = Session(Surface.of_client(client), self.scheduler, self.design)
         with self._lock:
             self.sessions[client.client_id] = session
 
@@ -63,4 +66,5 @@ class HybridApp:
             self.sessions.clear()
         for session in sessions:
             session.close()
+        self.scheduler.stop()
         self.server.stop()

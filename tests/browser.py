@@ -73,11 +73,18 @@ def slider_thumb(page, label: str):
     return container.locator("[role=slider]").first
 
 
+def type_keys(box, text: str, delay: float = 150) -> None:
+    """Replace the contents of ``box`` by typing ``text`` key by key, ``delay`` ms apart, as
+    a person does (every keystroke reaches the server), then press Enter."""
+    box.click()
+    box.press("ControlOrMeta+a")
+    box.press_sequentially(text, delay=delay)
+    box.press("Enter")
+
+
 def set_number(page, label: str, value: float) -> None:
     """Type ``value`` into the number box of row ``label`` and press Enter."""
-    box = number_box(page, label)
-    box.fill(str(value))
-    box.press("Enter")
+    type_keys(number_box(page, label), str(value))
 
 
 def open_tab(page, name: str) -> None:

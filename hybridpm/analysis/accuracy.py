@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 
@@ -130,15 +130,22 @@ def error_ellipsoid(
     else:
         J = forward_jacobian(design, arr)
         sigma = np.array([ms] * 3 + [ps] * 3)
-    Js = J * sigma
+    return ellipsoid_from_jacobian(J[0] if single else J, sigma)
+
+
+def ellipsoid_from_jacobian(J: np.ndarray, sigma) -> ErrorEllipsoid:
+    """:func:`error_ellipsoid` from forward Jacobians J (6, 6) or (N, 6, 6) at hand and the
+    actuator sigmas (6,) (radians and length); unbatched for one J."""
+    J = np.asarray(J, dtype=float)
+    Js = J.reshape(-1, 6, 6) * np.asarray(sigma, dtype=float)
     cov = Js @ np.swapaxes(Js, -1, -2)
-    fields = []
+    axes = []
     for block in (slice(0, 3), slice(3, 6)):
         val, vec = np.linalg.eigh(cov[:, block, block])
-        fields += [np.sqrt(np.maximum(val[:, ::-1], 0.0)), vec[:, :, ::-1]]
+        axes += [np.sqrt(np.maximum(val[:, ::-1], 0.0)), vec[:, :, ::-1]]
     corners = Js @ _CORNERS  # (N, 6, 64): error twists at the corners of the box
     worst = [np.linalg.norm(corners[:, b], axis=1).max(axis=1) for b in (slice(0, 3), slice(3, 6))]
-    out = [cov, *fields, *worst]
-    if single:
-        out = [f[0] for f in out]
-    return ErrorEllipsoid(*out)
+    out = ErrorEllipsoid(cov, *axes, *worst)
+    if J.ndim == 2:
+        return ErrorEllipsoid(*(getattr(out, f.name)[0] for f in fields(ErrorEllipsoid)))
+    return out

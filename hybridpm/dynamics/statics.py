@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..kinematics.jacobian import LegState, constraint_jacobians
+from ..kinematics.jacobian import LegState, constraint_jacobians, scaled_jacobians
 from ..model.design import Design
 from ..model.pose import as_batch, rotation_matrix
 from ..model.units import DEFAULT_LENGTH_UNIT, length_scale, si_design, si_linear
@@ -87,18 +87,29 @@ def holding_efforts(
     poses,
     wrench=None,
     length_unit=DEFAULT_LENGTH_UNIT,
+    *,
+    jacobians: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> np.ndarray:
     """Efforts that hold the platform still under gravity and an external wrench.
 
     Gravity acts on the platform and payload, on the thesis's piston rods (point masses
     moving along the legs: the component of their weight along the leg) and on the optional
     leg bodies.  ``wrench`` (6,) or (N, 6) is the external load from :func:`load_wrench`.
+    ``jacobians`` are J_x and J_q of the poses in the design unit when already computed
+    (:func:`~hybridpm.kinematics.jacobian.constraint_jacobians`).
     Returns (6,) or (N, 6): 3 motor torques (N m), 3 piston forces (N); this is also the
     gravity term dV/dq of the equations of motion.
     """
     arr, single = as_batch(poses, 6)
     ds, ps = si_design(design, length_unit), si_linear(arr, length_unit)
-    jx, jq = constraint_jacobians(ds, ps)
+    if jacobians is None:
+        jx, jq = constraint_jacobians(ds, ps)
+    else:
+        jx, jq = scaled_jacobians(
+            np.reshape(jacobians[0], (-1, 6, 6)),
+            np.reshape(jacobians[1], (-1, 6)),
+            length_scale(length_unit),
+        )
     state = LegState(ds, ps)
     tau = holding_from_state(ds, massprops, arr, state, jx, jq)
     if wrench is not None:

@@ -26,6 +26,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..model.design import Design
+from ..model.units import (
+    actuators_from_display,
+    actuators_to_display,
+    pose_from_display,
+    pose_to_display,
+)
 
 MAGIC = "# hybridpm ikd"
 VERSION = 1
@@ -68,16 +74,12 @@ class IKDData:
     @property
     def poses(self) -> np.ndarray:
         """Poses in radians (x, y, z mm; roll, pitch, yaw rad), shape (M, 6)."""
-        out = self.samples[:, 1:7].copy()
-        out[:, 3:] = np.radians(out[:, 3:])
-        return out
+        return pose_from_display(self.samples[:, 1:7])
 
     @property
     def actuators(self) -> np.ndarray:
         """Actuator vectors in radians and mm, shape (M, 6)."""
-        out = self.samples[:, 7:13].copy()
-        out[:, :3] = np.radians(out[:, :3])
-        return out
+        return actuators_from_display(self.samples[:, 7:13])
 
     def design(self) -> Design:
         """The Design of the recorded construction parameters."""
@@ -88,13 +90,10 @@ def sample_rows(times, poses, actuators) -> np.ndarray:
     """Sample rows (M, 13) in file units from times (M,), poses (M, 6) and actuators (M, 6)
     in radians and mm."""
     poses = np.atleast_2d(np.asarray(poses, dtype=float))
-    actuators = np.atleast_2d(np.asarray(actuators, dtype=float))
     rows = np.empty((poses.shape[0], 13))
     rows[:, 0] = times
-    rows[:, 1:4] = poses[:, :3]
-    rows[:, 4:7] = np.degrees(poses[:, 3:])
-    rows[:, 7:10] = np.degrees(actuators[:, :3])
-    rows[:, 10:13] = actuators[:, 3:]
+    rows[:, 1:7] = pose_to_display(poses)
+    rows[:, 7:13] = actuators_to_display(np.atleast_2d(np.asarray(actuators, dtype=float)))
     return rows
 
 

@@ -130,6 +130,16 @@ def constraint_jacobians(design: Design, poses, actuators=None) -> tuple[np.ndar
     return (jx[0], jq[0]) if single else (jx, jq)
 
 
+def scaled_jacobians(jx: np.ndarray, jq: np.ndarray, scale: float) -> tuple[np.ndarray, np.ndarray]:
+    """J_x (..., 6, 6) and J_q (..., 6) of the same poses with every length times ``scale``
+    (e.g. metres per design unit): the moment columns of J_x and the motor entries of J_q
+    are lengths, the rest is dimensionless."""
+    jx, jq = np.array(jx, dtype=float), np.array(jq, dtype=float)
+    jx[..., 3:] *= scale
+    jq[..., :3] *= scale
+    return jx, jq
+
+
 def inverse_jacobian(design: Design, poses) -> np.ndarray:
     """Matrix J^-1 with qdot = J^-1 (v, omega), shape (6, 6) or (N, 6, 6).
 
@@ -256,3 +266,23 @@ def singularity(design: Design, poses, tol: float = SINGULARITY_TOL):
     codes = singularity_codes(jx, jq[:, :3], design.characteristic_length, tol)
     names = np.asarray(SINGULARITY_CLASSES)[codes]
     return str(names[0]) if single else names
+
+
+#: Growing relative tolerances tried by :func:`nearest_singularity` to name the kind of
+#: singularity a pose is near.
+NEAR_TOLERANCES = (0.1, 0.3, 1.0)
+
+
+def nearest_singularity(jx: np.ndarray, motor_jq: np.ndarray, length: float) -> str:
+    """The kind of singularity a pose is closest to: the first class flagged as the
+    tolerance of :func:`singularity_codes` grows through :data:`NEAR_TOLERANCES`.
+
+    ``jx`` (6, 6) and ``motor_jq`` (3,) are the constraint Jacobian and the motor entries of
+    J_q at the pose; ``length`` the characteristic length.  "none" when no class is
+    flagged even at the widest tolerance.
+    """
+    for tol in NEAR_TOLERANCES:
+        code = singularity_codes(jx[None], motor_jq[None], length, tol)[0]
+        if code:
+            return SINGULARITY_CLASSES[code]
+    return "none"

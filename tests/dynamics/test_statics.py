@@ -5,9 +5,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
-from support import DEFAULT, IMIDAS, random_poses, reachable_poses
+from support import DEFAULT, IMIDAS, perturbed, random_poses, reachable_poses
 
-from hybridpm import forward_kinematics, inverse_kinematics
+from hybridpm import constraint_jacobians, forward_kinematics, inverse_kinematics
 from hybridpm.dynamics.massprops import LegBody, MassProperties, RigidBody
 from hybridpm.dynamics.statics import gravity_wrench, holding_efforts, load_wrench, reduced_efforts
 from hybridpm.kinematics.inverse import leg_vectors
@@ -203,3 +203,13 @@ def test_bad_loads_are_rejected():
         holding_efforts(DEFAULT, MassProperties(), home, length_unit="inch")
     with pytest.raises(ValueError, match="length_unit must be positive"):
         reduced_efforts(DEFAULT, home, np.zeros(6), length_unit=-1.0)
+
+
+def test_holding_efforts_from_jacobians_at_hand_equal_the_ones_computed_in_si():
+    mass = MassProperties.uniform(90.0, 1.5, payload=4.0, payload_com=[0.02, 0.0, 0.1])
+    for design in (DEFAULT, perturbed(DEFAULT, 3)):
+        poses = random_poses(design, 40, seed=2)
+        given = holding_efforts(design, mass, poses, jacobians=constraint_jacobians(design, poses))
+        np.testing.assert_allclose(
+            given, holding_efforts(design, mass, poses), rtol=1e-12, atol=1e-9
+        )

@@ -1,4 +1,5 @@
-"""uPlot charts of the six actuator values: motors (deg) on the left axis, pistons (mm) on the right."""
+"""uPlot charts of the six actuator values: motors (deg) on the left axis, pistons (mm) on
+the right; and the recent history of a session's actuators."""
 
 from __future__ import annotations
 
@@ -8,8 +9,9 @@ from collections import deque
 import numpy as np
 
 from hybridpm.model.legs import ACTUATOR_NAMES
+from hybridpm.model.units import ACTUATOR_ANGLES, actuators_to_display
 
-from .throttle import Throttle
+from ..jobs import Coalescer
 
 #: Line colours of motors 1-3 (blues) and pistons 1-3 (oranges).
 COLORS = ("#1f4e9c", "#3b82f6", "#93c5fd", "#b45309", "#f97316", "#fdba74")
@@ -19,13 +21,6 @@ WINDOW = 20.0
 REDRAW = 0.2
 #: Most points sent to the browser for one chart.
 MAX_POINTS = 1000
-
-
-def display_actuators(actuators) -> np.ndarray:
-    """Actuator vectors (..., 6) in radians and mm as shown: motors in degrees, pistons in mm."""
-    out = np.array(actuators, dtype=float)
-    out[..., :3] = np.degrees(out[..., :3])
-    return out
 
 
 def placeholder(n: int) -> tuple[np.ndarray, ...]:
@@ -41,9 +36,8 @@ def add_actuator_chart(gui, title: str, x_label: str):
     """A uPlot chart with one series per actuator and an empty x axis labelled ``x_label``."""
     series = [{"label": x_label}]
     for k, name in enumerate(ACTUATOR_NAMES):
-        series.append(
-            {"label": name, "scale": "deg" if k < 3 else "mm", "stroke": COLORS[k], "width": 1.5}
-        )
+        scale = "deg" if ACTUATOR_ANGLES[k] else "mm"
+        series.append({"label": name, "scale": scale, "stroke": COLORS[k], "width": 1.5})
     return gui.add_uplot(
         data=placeholder(7),
         series=tuple(series),
@@ -69,34 +63,27 @@ def chart_data(x: np.ndarray, values: np.ndarray) -> tuple[np.ndarray, ...]:
 
 class ActuatorHistory:
     """The actuator values of the last :data:`WINDOW` seconds of a session, redrawn at most
-    every :data:`REDRAW` seconds.
+    every :data:`REDRAW` seconds.  Build it where the chart goes (e.g. inside a tab)."""
 
-    Parameters
-    ----------
-    session : Session
-        Its GUI context must be where the chart goes (e.g. inside a tab).
-    """
-
-    def __init__(self, session):
-        self.session = session
+    def __init__(self, ctx):
+        self.state = ctx.state
         self._t0 = time.monotonic()
         self.times: deque[float] = deque()
         self.values: deque[np.ndarray] = deque()
-        self.chart = add_actuator_chart(
-            session.client.gui, f"Actuators over the last {WINDOW:g} s", "time (s)"
-        )
-        self.throttle = Throttle(self.redraw, REDRAW, session.lock, lambda: session.closed)
+        self.chart = add_actuator_chart(ctx.surface.gui, f"Actuators over the last {WINDOW:g} s", "time (s)")
+        self._redraw = Coalescer(ctx.scheduler, ctx.state.owner, self.redraw, REDRAW)
+        ctx.state.subscribe("pose", lambda _: self.add())
         self.add()
 
     def add(self) -> None:
-        """Append the session's current actuator values and ask for a redraw (a pose hook)."""
+        """Append the current actuator values and ask for a redraw."""
         now = time.monotonic() - self._t0
         self.times.append(now)
-        self.values.append(display_actuators(self.session.actuators))
+        self.values.append(actuators_to_display(self.state.actuators))
         while self.times and self.times[0] < now - WINDOW:
             self.times.popleft()
             self.values.popleft()
-        self.throttle.request()
+        self._redraw.request()
 
     def redraw(self) -> None:
         """Send the window to the browser, the last values held up to now."""
@@ -104,3 +91,7 @@ class ActuatorHistory:
         x = np.append(np.fromiter(self.times, float, len(self.times)), now)
         values = np.vstack([*self.values, self.values[-1]])
         self.chart.data = chart_data(x, values)
+
+    def flush(self) -> None:
+        """Redraw now if a redraw is pending."""
+        self._redraw.flush()

@@ -1,4 +1,4 @@
-"""The 3D view of one browser tab: base, U-joints, legs, spherical joints and platform.
+"""The 3D view of one session: base, U-joints, legs, spherical joints and platform.
 
 Each leg is a frame at its U-joint centre whose +z runs along the leg; its parts are
 children placed along that axis.  A pose change then moves one rotation, one rod length
@@ -15,6 +15,8 @@ from hybridpm import Design, quaternion
 from hybridpm.model import meshes
 from hybridpm.model.legs import ACTUATOR_LEGS, ACTUATOR_NAMES, MOTOR_LEGS
 from hybridpm.model.pose import platform_anchors
+
+from .base import View
 
 MOTOR_COLOR = (52, 110, 200)
 SLEEVE_COLOR = (34, 70, 130)
@@ -133,3 +135,35 @@ class MechanismView:
             leg.place(wxyz[v], float(lengths[v]), bool(bad_legs[v]))
         self.platform.position = pose[:3]
         self.platform.wxyz = quaternion(pose)
+
+
+class SceneView(View):
+    """The mechanism in the 3D view, following the pose and the construction."""
+
+    def build(self) -> None:
+        state = self.state
+        # Plain lights, no image-based environment: its map is filtered on the GPU when the
+        # page opens, which takes seconds where WebGL runs in software.
+        self.scene.configure_environment_map(hdri=None)
+        self.mechanism = MechanismView(self.scene, state.design)
+        self.mechanism.update(state.pose, state.pose_state.bad_legs)
+        self.on("design", lambda _: self.mechanism.set_design(self.state.design))
+        self.on("pose", self._show)
+        camera = self.ctx.surface.camera
+        if camera is not None:
+            frame_camera(camera, state.design)
+
+    def _show(self, _change) -> None:
+        ps = self.state.pose_state
+        self.mechanism.update(ps.pose, ps.bad_legs)
+
+
+def frame_camera(camera, design: Design) -> None:
+    """Look at the mechanism from the front right, above the base."""
+    r, s = design.outer_radius, design.stroke
+    # The scene is in mm: widen viser's default clipping range (0.01 to 1000).
+    camera.near = 0.01 * design.inner_radius
+    camera.far = 50.0 * (r + 2 * s)
+    camera.up_direction = (0.0, 0.0, 1.0)
+    camera.position = (1.7 * r, -2.1 * r, 0.55 * r + 1.05 * s)
+    camera.look_at = (0.0, 0.0, 0.5 * s)

@@ -1,4 +1,4 @@
-"""The Synthesis tab: structural synthesis of parallel manipulators (CASSoM, issue 7).
+"""The Synthesis tab: structural synthesis of parallel manipulators (CASSoM, thesis chapter 3).
 
 The inputs of ``hybridpm synth`` (lambda, W and the four platform counts); every change
 shows the structural numbers, or the conditions of eq. (3.9) the specification breaks, and
@@ -17,6 +17,9 @@ from hybridpm.synthesis.cassom import (
     synthesize,
     violations,
 )
+
+from ..binding import SETTLE
+from .base import View
 
 #: Most structures the enumeration table shows.
 MAX_LISTED = 40
@@ -118,81 +121,69 @@ def listing_table(found: list[Structure], max_platforms: int) -> str:
     return "\n".join(lines)
 
 
-class SynthesisPanel:
-    """State and GUI of the Synthesis tab of one session."""
+class SynthesisView(View):
+    """The CASSoM inputs, the structure or the broken conditions, and the listing."""
 
-    def __init__(self, session):
-        self.session = session
+    title = "Synthesis"
+    icon = viser.Icon.TOPOLOGY_STAR_RING
+
+    def build(self) -> None:
+        gui = self.gui
         #: The last accepted input values (valid as input; the structure may break conditions).
         self.values = {name: initial for name, (_, initial, _) in INPUTS.items()}
         self.structure: Structure | None = None
         self.problems: tuple[str, ...] = ()
         self.found: list[Structure] = []
         self._max_platforms = 3
-        gui = session.client.gui
-        with session.tabs.add_tab("Synthesis", viser.Icon.TOPOLOGY_STAR_RING):
-            gui.add_markdown(INTRO)
-            self.inputs = {}
-            for name, (label, initial, hint) in INPUTS.items():
-                handle = gui.add_number(label, initial, step=1, hint=hint)
-                handle.on_update(lambda _, name=name: self._on_input(name))
-                self.inputs[name] = handle
-            self.result = gui.add_markdown("")
-            self.command = gui.add_markdown("")
-            self.enumerate_toggle = gui.add_checkbox(
-                "List valid structures", False, hint="every platform combination of this lambda, W"
+        gui.add_markdown(INTRO)
+        self.inputs = {}
+        for name, (label, initial, hint) in INPUTS.items():
+            handle = gui.add_number(label, initial, step=1, hint=hint)
+            self.bind.on_change(
+                handle,
+                lambda name=name: self._on_input(name),
+                settle=SETTLE,
+                valid=lambda v, name=name: assess({**self.values, name: v}),
             )
-            self.enumerate_toggle.on_update(lambda _: self._on_enumerate())
-            self.max_platforms = gui.add_number(
-                "Max platforms", self._max_platforms, step=1, hint="largest B listed, 1 to 30"
-            )
-            self.max_platforms.on_update(lambda _: self._on_max_platforms())
-            self.listing = gui.add_markdown("")
+            self.inputs[name] = handle
+        self.result = gui.add_markdown("")
+        self.command = gui.add_markdown("")
+        self.enumerate_toggle = gui.add_checkbox(
+            "List valid structures", False, hint="every platform combination of this lambda, W"
+        )
+        self.bind.on_change(self.enumerate_toggle, self._show)
+        self.max_platforms = gui.add_number(
+            "Max platforms", self._max_platforms, step=1, hint="largest B listed, 1 to 30"
+        )
+        self.bind.on_change(self.max_platforms, self._on_max_platforms, settle=SETTLE)
+        self.listing = gui.add_markdown("")
         self._show()
 
     def _on_input(self, name: str) -> None:
-        s = self.session
-        if s._quiet or s.closed:
+        handle = self.inputs[name]
+        candidate = {**self.values, name: handle.value}
+        try:
+            assess(candidate)
+        except ValueError as exc:
+            label = INPUTS[name][0]
+            self.state.warn(f"Invalid {label}", f"{exc}; the previous value {self.values[name]} is kept")
+            self.bind.write(handle, self.values[name])
             return
-        with s.lock:
-            handle = self.inputs[name]
-            candidate = {**self.values, name: handle.value}
-            try:
-                assess(candidate)
-            except ValueError as exc:
-                label = INPUTS[name][0]
-                s.warn(f"Invalid {label}", f"{exc}; the previous value {self.values[name]} is kept")
-                with s._quietly():
-                    handle.value = self.values[name]
-                return
-            self.values = candidate
-            self._show()
-
-    def _on_enumerate(self) -> None:
-        s = self.session
-        if s._quiet or s.closed:
-            return
-        with s.lock:
-            self._show()
+        self.values = candidate
+        self._show()
 
     def _on_max_platforms(self) -> None:
-        s = self.session
-        if s._quiet or s.closed:
+        value = self.max_platforms.value
+        try:
+            enumerate_structures(self.values["lambda_"], self.values["dof"], value)
+        except ValueError as exc:
+            self.state.warn(
+                "Invalid Max platforms", f"{exc}; the previous value {self._max_platforms} is kept"
+            )
+            self.bind.write(self.max_platforms, self._max_platforms)
             return
-        with s.lock:
-            value = self.max_platforms.value
-            try:
-                enumerate_structures(self.values["lambda_"], self.values["dof"], value)
-            except ValueError as exc:
-                s.warn(
-                    "Invalid Max platforms",
-                    f"{exc}; the previous value {self._max_platforms} is kept",
-                )
-                with s._quietly():
-                    self.max_platforms.value = self._max_platforms
-                return
-            self._max_platforms = value
-            self._show()
+        self._max_platforms = value
+        self._show()
 
     def _show(self) -> None:
         self.structure, self.problems = assess(self.values)
@@ -215,8 +206,3 @@ class SynthesisPanel:
         else:
             self.found = []
             self.listing.content = ""
-
-
-def build(session) -> None:
-    """Add the Synthesis tab to ``session``."""
-    session.synthesis_panel = SynthesisPanel(session)

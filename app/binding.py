@@ -1,0 +1,143 @@
+"""The one way a GUI handle is bound to a session: :class:`Binder`.
+
+viser runs the callbacks of changes made in the browser on a pool of threads, so they can
+overlap and arrive out of order; and setting a handle's value from Python runs its callbacks
+at once, in the same thread.  Every callback bound here therefore
+
+- runs holding the session lock, reading the handle's current value;
+- is skipped once the session is closed;
+- is skipped when it is the echo of a value the app itself wrote with :meth:`Binder.write`
+  (or inside :meth:`Binder.quietly`).  Only the writing thread is quiet: a user's change
+  that arrives meanwhile from another thread is not an echo, and waits for the lock;
+- for boxes that people type into, is applied only once the typing pauses
+  (``settle`` seconds, see :class:`~app.jobs.Debouncer`), so a half-typed value is never
+  applied, refused or reset.
+
+Handles are duck-typed (``value``, ``on_update``/``on_click``/``on_upload``): nothing here
+imports viser.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import threading
+from collections.abc import Callable
+
+from .jobs import Debouncer, Owner, Scheduler
+
+#: Seconds a typed box must stay unchanged before its value is applied.
+SETTLE = 1.0
+#: Seconds after the last keystroke before a typed value that would be refused is refused
+#: (and the box reset): a slow typist's partial value is left alone meanwhile.
+PATIENCE = 3.0
+
+
+class Binder:
+    """Binds GUI handles to a session's lock and life.
+
+    Parameters
+    ----------
+    owner : Owner
+        The session's lock and its ``closed()`` test.
+    scheduler : Scheduler
+        Runs the settled applications of typed boxes.
+    """
+
+    def __init__(self, owner: Owner, scheduler: Scheduler):
+        self.owner = owner
+        self._scheduler = scheduler
+        self._quiet_owner: int | None = None
+        self._settling: dict[int, Debouncer] = {}
+
+    @property
+    def lock(self) -> threading.RLock:
+        return self.owner.lock
+
+    @property
+    def quiet(self) -> bool:
+        """True in the thread that is writing handles quietly."""
+        return self._quiet_owner == threading.get_ident()
+
+    @contextlib.contextmanager
+    def quietly(self):
+        """Write handles without running the app's own callbacks for them (this thread only)."""
+        with self.owner.lock:
+            previous, self._quiet_owner = self._quiet_owner, threading.get_ident()
+            try:
+                yield
+            finally:
+                self._quiet_owner = previous
+
+    def write(self, handle, value) -> None:
+        """Set ``handle.value`` quietly (unchanged values are not sent again by viser)."""
+        with self.quietly():
+            handle.value = value
+
+    def guarded(self, fn: Callable[[], None]) -> Callable[..., None]:
+        """``fn`` wrapped with the echo, closed and lock rules (its arguments are dropped)."""
+
+        def call(*_args) -> None:
+            if self.quiet or self.owner.closed():
+                return
+            self.owner.run(fn)
+
+        return call
+
+    def on_change(
+        self,
+        handle,
+        fn: Callable[[], None],
+        *,
+        settle: float | None = None,
+        valid: Callable[[object], object] | None = None,
+    ) -> None:
+        """Run ``fn()`` when the user changes ``handle``; after ``settle`` s of quiet if given.
+
+        ``valid(value)`` (raising ValueError for a value that would be refused) makes a
+        refused value wait :data:`PATIENCE` s after the last change before ``fn`` runs.
+        """
+        if settle is None:
+            handle.on_update(self.guarded(fn))
+            return
+
+        def ready() -> bool:
+            try:
+                valid(handle.value)
+            except (ValueError, TypeError):
+                return False
+            return True
+
+        debouncer = Debouncer(
+            self._scheduler,
+            self.owner,
+            fn,
+            settle,
+            ready=None if valid is None else ready,
+            patience=PATIENCE,
+        )
+        self._settling[id(handle)] = debouncer
+
+        def poke(*_args) -> None:
+            if not (self.quiet or self.owner.closed()):
+                debouncer.poke()
+
+        handle.on_update(poke)
+
+    def on_click(self, handle, fn: Callable[[], None]) -> None:
+        """Run ``fn()`` when the button ``handle`` is pressed."""
+        handle.on_click(self.guarded(fn))
+
+    def on_upload(self, handle, fn: Callable[[], None]) -> None:
+        """Run ``fn()`` when a file has been uploaded through ``handle``."""
+        handle.on_upload(self.guarded(fn))
+
+    def settle(self, handle=None) -> None:
+        """Apply the pending typed value of ``handle`` (of every box when None) now."""
+        targets = self._settling.values() if handle is None else [self._settling[id(handle)]]
+        for debouncer in list(targets):
+            debouncer.flush()
+
+    def pending(self, handle) -> bool:
+        """True while a typed value of ``handle`` waits to be applied."""
+        debouncer = self._settling.get(id(handle))
+        return debouncer is not None and debouncer.pending

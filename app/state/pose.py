@@ -1,0 +1,136 @@
+"""What the app knows about one pose, computed once and read by every view."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+
+from hybridpm.kinematics.inverse import Reachability, inverse_kinematics, reachability
+from hybridpm.kinematics.jacobian import (
+    SINGULARITY_CLASSES,
+    SINGULARITY_TOL,
+    conditioning_from,
+    constraint_jacobians,
+    nearest_singularity,
+    singularity_codes,
+)
+from hybridpm.model.design import Design
+
+#: Inverse condition number below which a pose counts as near a singularity (warning).
+NEAR = 0.05
+
+
+def _frozen(values) -> np.ndarray:
+    out = np.array(values, dtype=float)
+    out.flags.writeable = False
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class PoseState:
+    """A pose of a design with everything several views need of it.
+
+    Attributes
+    ----------
+    design : Design
+    pose : array (6,)
+        (x, y, z, roll, pitch, yaw): design length unit and radians; read-only.
+    actuators : array (6,)
+        Motors 1-3 (rad) and pistons 1-3 (length); read-only.
+    reach : Reachability
+        The actuator and joint limits (:func:`hybridpm.reachability`).
+    jx, jq : arrays (6, 6) and (6,)
+        The constraint Jacobians (:func:`hybridpm.constraint_jacobians`), read-only.
+    inverse_condition : float
+        Of the homogeneous Jacobian: 1 best, 0 singular.
+    kind : str
+        Singularity class ("none", "first kind", "second kind", "combined").
+    near : str
+        The kind of singularity the pose is at or near (inverse condition number below
+        :data:`NEAR`), "" when it is not near one.
+    """
+
+    design: Design
+    pose: np.ndarray
+    actuators: np.ndarray
+    reach: Reachability
+    jx: np.ndarray
+    jq: np.ndarray
+    inverse_condition: float
+    kind: str
+    near: str
+
+    @classmethod
+    def of(cls, design: Design, pose, actuators=None) -> PoseState:
+        """The state of ``pose`` (6,); ``actuators`` when known (e.g. from the forward
+        kinematics of an actuator move), else its inverse kinematics."""
+        pose = _frozen(pose)
+        q = inverse_kinematics(design, pose) if actuators is None else actuators
+        q = _frozen(q)
+        length = design.characteristic_length
+        with np.errstate(invalid="ignore", divide="ignore"):
+            jx, jq = constraint_jacobians(design, pose, q)
+            inverse_condition = float(conditioning_from(jx, jq, length)[0])
+        code = singularity_codes(jx[None], jq[None, :3], length, SINGULARITY_TOL)[0]
+        kind = SINGULARITY_CLASSES[code]
+        near = kind if kind != "none" else ""
+        if not near and inverse_condition < NEAR:
+            near = nearest_singularity(jx, jq[:3], length)
+        return cls(
+            design, pose, q, reachability(design, pose), _frozen(jx), _frozen(jq),
+            inverse_condition, kind, near,
+        )  # fmt: skip
+
+    @property
+    def reachable(self) -> bool:
+        """True when every actuator and joint is within its limits."""
+        return bool(self.reach.ok[0])
+
+    @property
+    def reasons(self) -> list[str]:
+        """Why the pose is out of limits (empty when it is reachable)."""
+        return self.reach.reasons(0)
+
+    @property
+    def bad_legs(self) -> np.ndarray:
+        """(6,) bool: the legs with an actuator or a joint out of its limits."""
+        return self.reach.legs(0)
+
+    @cached_property
+    def forward_jacobian(self) -> np.ndarray | None:
+        """J (6, 6) with twist = J qdot; None at a singular pose."""
+        if self.kind != "none" or not np.all(np.isfinite(self.jx)):
+            return None
+        try:
+            return np.linalg.solve(self.jx, np.eye(6)) * self.jq[None, :]
+        except np.linalg.LinAlgError:
+            return None
+
+    def warning(self) -> str:
+        """The singularity warning for this pose ("" when it is not near one)."""
+        if self.kind != "none":
+            return f"The pose is at {_named(self.kind)}"
+        if self.near:
+            return (
+                f"The pose is near {_named(self.near)} "
+                f"(inverse condition number {self.inverse_condition:.3f} < {NEAR:g})"
+            )
+        return ""
+
+
+def _named(kind: str) -> str:
+    if kind == "none":  # no class even at the widest tolerance: say only that it is near
+        return "a singularity"
+    if kind == "combined":
+        return "a combined singularity (first and second kind)"
+    return f"a singularity of the {kind}"
+
+
+def pose_ranges(design: Design) -> np.ndarray:
+    """The poses a user may set, (6, 2) [min, max] per entry (length unit and radians):
+    x and y within the stroke, z from 0 to twice the stroke, every angle within +-180 deg."""
+    s = design.stroke
+    return np.array([(-s, s), (-s, s), (0.0, 2 * s)] + [(-math.pi, math.pi)] * 3)

@@ -1,0 +1,99 @@
+"""The Pose tab: the six pose sliders, the demonstration and the reset."""
+
+from __future__ import annotations
+
+import math
+import time
+
+import viser
+
+from hybridpm.model.units import pose_from_display, pose_to_display
+
+from ..state.pose import pose_ranges
+from .base import View
+
+POSE_LABELS = ("x", "y", "z", "roll", "pitch", "yaw")
+_HINTS = ("mm", "mm", "mm", "deg, about x", "deg, about y", "deg, about z")
+# Generous: the server sees the two clicks only after the browser (busy drawing with
+# software WebGL) has passed them on, on a loaded machine over a second apart.
+DOUBLE_CLICK_SECONDS = 1.5
+
+
+class PoseView(View):
+    """Sliders ``x``, ``y``, ``z`` (mm) and ``roll``, ``pitch``, ``yaw`` (deg), each with a
+    number box; ``Demonstration`` (stopped by its box or a double-click on the 3D view) and
+    ``Reset position``."""
+
+    title = "Pose"
+    icon = viser.Icon.ARROWS_MOVE
+
+    def build(self) -> None:
+        gui, state = self.gui, self.state
+        ranges = pose_to_display(pose_ranges(state.design).T).T
+        self.sliders = []
+        for label, (lo, hi), hint, value in zip(
+            POSE_LABELS, ranges, _HINTS, pose_to_display(state.pose), strict=True
+        ):
+            slider = gui.add_slider(label, min=lo, max=hi, step=0.1, initial_value=value, hint=hint)
+            self.bind.on_change(slider, self._on_slider)
+            self.sliders.append(slider)
+        self.demo_toggle = gui.add_checkbox(
+            "Demonstration", False, hint="smooth random motions; double-click the 3D view to stop"
+        )
+        self.bind.on_change(self.demo_toggle, self._on_demo_toggle)
+        self.reset_button = gui.add_button("Reset position", icon=viser.Icon.HOME)
+        self.bind.on_click(self.reset_button, state.reset_position)
+        self._last_click = -math.inf
+        self._click = self.bind.guarded(self._on_scene_click)
+        self._clicks = False
+        self.on("design", lambda _: self._set_ranges())
+        self.on("pose", lambda _: self.show())
+        self.on("demo", lambda _: self._show_demo())
+
+    def _on_slider(self) -> None:
+        values = [float(s.value) for s in self.sliders]
+        self.attempt(
+            "Invalid pose",
+            lambda: self.state.set_pose(pose_from_display(values), source="user"),
+            self.show,
+            kept="the last pose is kept",
+        )
+
+    def show(self) -> None:
+        """Put the sliders at the current pose (within their ranges)."""
+        with self.bind.quietly():
+            for slider, value in zip(self.sliders, pose_to_display(self.state.pose), strict=True):
+                slider.value = min(max(float(value), slider.min), slider.max)
+
+    def _set_ranges(self) -> None:
+        ranges = pose_to_display(pose_ranges(self.state.design).T).T
+        with self.bind.quietly():
+            for slider, (lo, hi) in zip(self.sliders[:3], ranges[:3], strict=True):
+                slider.min, slider.max = float(lo), float(hi)
+
+    # --------------------------------------------------------- demonstration
+    def _on_demo_toggle(self) -> None:
+        if self.demo_toggle.value:
+            self.state.start_demo()
+        else:
+            self.state.stop_demo("toggle")
+        self._show_demo()  # also when nothing changed (a refused start)
+
+    def _show_demo(self) -> None:
+        running = self.state.demo_running
+        self.bind.write(self.demo_toggle, running)
+        if running != self._clicks:
+            # Clicks on the 3D view are sent by the browser only while a callback exists.
+            if running:
+                self.scene.on_click()(self._click)
+            else:
+                self.scene.remove_click_callback(self._click)
+            self._clicks = running
+
+    def _on_scene_click(self) -> None:
+        now = time.monotonic()
+        if now - self._last_click <= DOUBLE_CLICK_SECONDS:
+            self._last_click = -math.inf
+            self.state.stop_demo("double-click")
+        else:
+            self._last_click = now

@@ -1,0 +1,76 @@
+"""The readouts above the modes, always in sight: the actuator values with the reachability
+status, and the singularity class with the conditioning bar and its warning."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from hybridpm.model.legs import ACTUATOR_NAMES
+from hybridpm.model.units import ACTUATOR_UNITS, actuators_to_display
+
+from ..state.pose import NEAR
+from .base import View
+
+#: Inverse condition number below which the bar turns from green to orange.
+CAUTION = 0.1
+GREEN, ORANGE, RED = "green", "orange", "red"
+
+
+def bar_color(inverse_condition: float) -> str:
+    """Colour of the conditioning bar: green, orange below :data:`CAUTION`, red below
+    :data:`~app.state.pose.NEAR`."""
+    if inverse_condition < NEAR:
+        return RED
+    return ORANGE if inverse_condition < CAUTION else GREEN
+
+
+def status_text(reasons: list[str]) -> str:
+    """The reachability line: every actuator and joint within its limits, or why not."""
+    if not reasons:
+        return "**Reachable**: every actuator and joint within its limits"
+    return "**Out of limits**: " + "; ".join(reasons)
+
+
+class ReadoutsView(View):
+    """``Motor 1``-``Motor 3`` (deg) and ``Piston 1``-``Piston 3`` (mm) with two decimals, the
+    reachability status, and the singularity readout."""
+
+    def build(self) -> None:
+        gui = self.gui
+        with gui.add_folder("Input parameters"):
+            # Read-only text keeps the two decimals that a number box would drop.
+            self.values = [
+                gui.add_text(name, "", disabled=True, hint=unit)
+                for name, unit in zip(ACTUATOR_NAMES, ("degrees",) * 3 + ("mm",) * 3, strict=True)
+            ]
+            self.status = gui.add_markdown("")
+        with gui.add_folder("Singularity"):
+            self.singularity = gui.add_markdown("")
+            self.bar = gui.add_progress_bar(0.0, color=GREEN)
+            self.warning = gui.add_markdown("")
+        self._near = ""
+        self.on("pose", lambda _: self.show())
+        self.show(quietly=True)
+
+    def show(self, quietly: bool = False) -> None:
+        """Write the readouts of the current pose; announce entering a singularity's
+        neighbourhood (not when ``quietly``)."""
+        ps = self.state.pose_state
+        for handle, value, unit in zip(
+            self.values, actuators_to_display(ps.actuators), ACTUATOR_UNITS, strict=True
+        ):
+            handle.value = f"{value:.2f} {unit}"
+        self.status.content = status_text(ps.reasons)
+        ic = ps.inverse_condition
+        self.singularity.content = (
+            f"**Class**: {ps.kind} &nbsp; **Inverse condition number**: {ic:.3f}"
+        )
+        self.bar.value = float(np.clip(100.0 * ic, 0.0, 100.0))
+        self.bar.color = bar_color(ic)
+        message = ps.warning()
+        self.warning.content = f"**Warning**: {message}" if message else ""
+        entering = ps.near and not self._near
+        self._near = ps.near
+        if entering and not quietly:
+            self.state.say(f"Warning: {message}")
+            self.state.notify("Near a singularity", message, "yellow")

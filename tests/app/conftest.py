@@ -1,0 +1,83 @@
+"""Fixtures of the app's tests: a headless session on a viser server without a browser,
+and for the browser tests the app served in-process with headless Chromium."""
+
+from __future__ import annotations
+
+import pytest
+import viser
+
+from app.jobs import Scheduler
+from app.session import Session
+from app.surface import Surface
+
+
+class Recorded:
+    """What a headless surface was asked to show: notifications and downloads."""
+
+    def __init__(self):
+        self.notices: list[tuple[str, str, str]] = []
+        self.downloads: list[tuple[str, bytes]] = []
+
+
+@pytest.fixture(scope="module")
+def viser_server():
+    """A viser server nobody connects to: its GUI and scene stand in for a tab's."""
+    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    yield server
+    server.stop()
+
+
+@pytest.fixture(scope="module")
+def scheduler():
+    s = Scheduler()
+    yield s
+    s.stop()
+
+
+@pytest.fixture
+def recorded() -> Recorded:
+    return Recorded()
+
+
+@pytest.fixture
+def session(viser_server, scheduler, recorded):
+    """A fresh session drawn on the server's own GUI and scene (no browser)."""
+    surface = Surface(
+        viser_server.gui,
+        viser_server.scene,
+        viser_server.atomic,
+        lambda title, text, color: recorded.notices.append((title, text, color)),
+        lambda name, data: recorded.downloads.append((name, data)),
+    )
+    s = Session(surface, scheduler, seed=0)
+    yield s
+    s.close()
+
+
+@pytest.fixture(scope="module")
+def app():
+    """The app served in-process on a free port, one per test module."""
+    from app.server import HybridApp
+
+    server = HybridApp(port=0)
+    yield server
+    server.stop()
+
+
+@pytest.fixture(scope="module")
+def browser(tmp_path_factory):
+    """A headless Chromium (Debian's) driven by Playwright, one per test module."""
+    from browser import CHROMIUM, CHROMIUM_ARGS
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as p:
+        context = p.chromium.launch_persistent_context(
+            str(tmp_path_factory.mktemp("chromium-profile")),
+            executable_path=CHROMIUM,
+            args=CHROMIUM_ARGS,
+            headless=True,
+            viewport={"width": 1400, "height": 900},
+            accept_downloads=True,
+        )
+        yield context
+        context.close()

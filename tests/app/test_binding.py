@@ -1,0 +1,181 @@
+"""The binding helper: every GUI callback runs under the session lock, never after the
+session closed, never for the echo of the app's own writes, and a typed box applies only
+its settled value."""
+
+from __future__ import annotations
+
+import threading
+import time
+
+from browser import wait_for
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from app.binding import Binder
+from app.jobs import Owner, Scheduler
+
+
+class FakeHandle:
+    """A GUI input as viser has it: setting ``value`` from Python runs its callbacks at
+    once, in the setting thread; setting an equal value does nothing."""
+
+    def __init__(self, value=0.0):
+        self._value = value
+        self._callbacks = []
+
+    @property
+    def value(self):
+        return self._value
+
+    @value.setter
+    def value(self, new):
+        if new == self._value:
+            return
+        self._value = new
+        for fn in self._callbacks:
+            fn(None)
+
+    def on_update(self, fn):
+        self._callbacks.append(fn)
+
+    on_click = on_upload = on_update
+
+
+class Harness:
+    def __init__(self, scheduler):
+        self.closed = False
+        self.lock = threading.RLock()
+        self.binder = Binder(Owner(self.lock, lambda: self.closed), scheduler)
+        self.handle = FakeHandle()
+        self.calls: list[tuple[float, bool]] = []
+        self.binder.on_change(self.handle, self._callback)
+
+    def _callback(self):
+        self.calls.append((self.handle.value, self.lock._is_owned()))
+
+
+_OPS = st.lists(
+    st.tuples(st.sampled_from(["user", "quiet", "close"]), st.integers(0, 1000)),
+    max_size=30,
+)
+
+
+@settings(max_examples=100, deadline=None)
+@given(ops=_OPS)
+def test_callbacks_run_for_user_changes_only_and_with_the_lock(ops):
+    s = Scheduler()
+    try:
+        h = Harness(s)
+        expected = []
+        for op, value in ops:
+            before = h.handle.value
+            if op == "close":
+                h.closed = True
+            elif op == "quiet":
+                h.binder.write(h.handle, float(value))
+            else:
+                h.handle.value = float(value)
+                if not h.closed and float(value) != before:
+                    expected.append((float(value), True))
+        assert h.calls == expected
+    finally:
+        s.stop()
+
+
+def test_a_user_change_during_a_quiet_write_in_another_thread_is_not_dropped():
+    s = Scheduler()
+    try:
+        h = Harness(s)
+        entered, release = threading.Event(), threading.Event()
+
+        def background():
+            with h.binder.quietly():
+                entered.set()
+                release.wait(5)
+
+        worker = threading.Thread(target=background)
+        worker.start()
+        entered.wait(5)
+        user = threading.Thread(target=lambda: setattr(h.handle, "value", 321.0))
+        user.start()
+        user.join(0.3)
+        assert user.is_alive()  # waiting for the lock, not taken for an echo
+        release.set()
+        worker.join(5)
+        user.join(5)
+        assert h.calls == [(321.0, True)]
+    finally:
+        s.stop()
+
+
+def test_buttons_and_uploads_follow_the_same_rules():
+    s = Scheduler()
+    try:
+        h = Harness(s)
+        button, upload = FakeHandle(False), FakeHandle(None)
+        pressed = []
+        h.binder.on_click(button, lambda: pressed.append("click"))
+        h.binder.on_upload(upload, lambda: pressed.append("upload"))
+        button.value = True
+        upload.value = b"file"
+        h.closed = True
+        button.value = False
+        assert pressed == ["click", "upload"]
+    finally:
+        s.stop()
+
+
+@settings(max_examples=10, deadline=None)
+@given(text=st.text("0123456789", min_size=1, max_size=6))
+def test_a_typed_box_applies_only_the_value_left_when_typing_pauses(text):
+    s = Scheduler()
+    try:
+        closed = False
+        lock = threading.RLock()
+        binder = Binder(Owner(lock, lambda: closed), s)
+        box = FakeHandle(1500.0)
+        applied = []
+        binder.on_change(box, lambda: applied.append(box.value), settle=0.15)
+        # Typed at a human pace (faster than the settle time): each keystroke sends a value.
+        for i in range(1, len(text) + 1):
+            box.value = float(text[:i])
+            time.sleep(0.02)
+        assert applied == []  # nothing applied, refused or reset while typing
+        assert binder.pending(box)
+        wait_for(lambda: applied, timeout=5, what="the settled value")
+        time.sleep(0.2)
+        assert applied == [float(text)] and not binder.pending(box)
+        # settle() applies a pending value at once.
+        box.value = 7.5 if float(text) != 7.5 else 8.5
+        binder.settle(box)
+        assert applied[-1] == box.value and len(applied) == 2
+    finally:
+        s.stop()
+
+
+def test_a_typed_value_that_would_be_refused_waits_longer_before_it_is(monkeypatch):
+    import app.binding as binding
+
+    monkeypatch.setattr(binding, "PATIENCE", 0.4)
+    s = Scheduler()
+    try:
+        binder = Binder(Owner(threading.RLock(), lambda: False), s)
+        box = FakeHandle(1500.0)
+        applied = []
+
+        def valid(v):
+            if v < 1000:
+                raise ValueError("too small")
+
+        binder.on_change(box, lambda: applied.append(box.value), settle=0.1, valid=valid)
+        start = time.monotonic()
+        box.value = 1.0  # the first key of "1200": it would be refused
+        time.sleep(0.25)
+        assert applied == []  # past the settle time, but a refusal would interrupt the typing
+        wait_for(lambda: applied, timeout=5, what="the refusal at last")
+        assert applied == [1.0] and time.monotonic() - start >= 0.4 - 0.02
+        box.value = 1200.0  # a valid value goes after the settle time
+        time.sleep(0.25)
+        assert applied == [1.0, 1200.0]
+    finally:
+        s.stop()
