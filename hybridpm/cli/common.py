@@ -8,7 +8,10 @@ import math
 
 import numpy as np
 
+from ..io.designfile import read_design
+from ..io.ikd import read_ikd
 from ..model.design import Design
+from ..model.toolframe import ToolFrame
 from ..model.units import pose_from_display, pose_to_display
 
 
@@ -24,18 +27,89 @@ class Parser(argparse.ArgumentParser):
 
 
 def add_design_arguments(parser: argparse.ArgumentParser, stroke_required: bool = False) -> None:
-    """The construction options shared by the sub-commands."""
-    parser.add_argument("--inner-radius", type=float, required=True, metavar="RA")
-    parser.add_argument("--outer-radius", type=float, required=True, metavar="RB")
-    parser.add_argument("--stroke", type=float, required=stroke_required, default=None, metavar="S")
+    """The construction options shared by the sub-commands: the radii and the stroke, or
+    ``--design FILE`` (a design file, or an ``.ikd`` recording whose header gives one)."""
+    group = parser.add_argument_group("design (the radii, or --design)")
+    group.add_argument("--inner-radius", type=float, default=None, metavar="RA")
+    group.add_argument("--outer-radius", type=float, default=None, metavar="RB")
+    group.add_argument(
+        "--stroke",
+        type=float,
+        default=None,
+        metavar="S",
+        help="piston stroke" + (" (required with the radii)" if stroke_required else ""),
+    )
+    group.add_argument(
+        "--design",
+        default=None,
+        metavar="FILE",
+        help="design file (.json: radii, limits, built geometry) or .ikd recording, in "
+        "place of --inner-radius, --outer-radius and --stroke",
+    )
+    parser.set_defaults(_stroke_required=stroke_required)
 
 
 def design_from(args: argparse.Namespace) -> Design:
     """The Design named by the construction options (ValueError on bad values)."""
+    radii = (args.inner_radius, args.outer_radius, args.stroke)
+    if args.design is not None:
+        if any(v is not None for v in radii):
+            raise UsageError("give --design or --inner-radius/--outer-radius/--stroke, not both")
+        return _design_file(args.design)
+    missing = [
+        f"--{n}" for n, v in (("inner-radius", radii[0]), ("outer-radius", radii[1])) if v is None
+    ]
+    if args.stroke is None and getattr(args, "_stroke_required", False):
+        missing.append("--stroke")
+    if missing:
+        raise UsageError(
+            f"the following arguments are required: {', '.join(missing)} (or --design FILE)"
+        )
     kwargs = {"inner_radius": args.inner_radius, "outer_radius": args.outer_radius}
     if args.stroke is not None:
         kwargs["stroke"] = args.stroke
     return Design(**kwargs)
+
+
+def _design_file(path: str) -> Design:
+    if path.lower().endswith(".ikd"):
+        try:
+            return read_ikd(path).design()
+        except OSError as exc:
+            raise UsageError(f"cannot read {path}: {exc.strerror or exc}") from None
+        except ValueError as exc:
+            raise UsageError(f"{path}: {exc}") from None
+    return read_design(path)
+
+
+def add_tool_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--tool`` and ``--pivot``: poses given and shown are commands in that tool frame."""
+    group = parser.add_argument_group(
+        "tool frame (poses are then tool commands; see hybridpm.model.toolframe)"
+    )
+    group.add_argument(
+        "--tool",
+        type=float,
+        nargs=6,
+        default=None,
+        metavar=("X", "Y", "Z", "ROLL", "PITCH", "YAW"),
+        help="tool centre point (design unit) and orientation (deg) on the platform",
+    )
+    group.add_argument(
+        "--pivot",
+        type=float,
+        nargs=3,
+        default=None,
+        metavar=("X", "Y", "Z"),
+        help="pivot point of rotations in the tool frame (default: the tool centre point)",
+    )
+
+
+def tool_from(args: argparse.Namespace) -> ToolFrame | None:
+    """The ToolFrame of ``--tool`` / ``--pivot``, or None when neither is given."""
+    if args.tool is None and args.pivot is None:
+        return None
+    return ToolFrame.from_display(args.tool, args.pivot)
 
 
 def emit(payload, as_json: bool, text: str) -> None:

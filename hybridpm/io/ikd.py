@@ -14,11 +14,22 @@ The first line names the format and its version; the next three give the constru
 parameters, then the units and the column names.  Every sample line holds 13 numbers
 separated by spaces, written in the shortest form that reads back to the same float, so
 a file round-trips exactly.  Times never decrease.
+
+Two optional header lines carry more, as one-line JSON (readers that do not know them take
+them for comments):
+
+- ``# design: {...}`` the full design as a design file (:mod:`hybridpm.io.designfile`:
+  limits, platform radii, the built machine's leg geometry), written only for a design that
+  is not the thesis design of its radii, whose radii and stroke it repeats;
+- ``# tool: {"tcp": [...], "orientation": [...], "pivot": [...]}`` the tool frame
+  (:mod:`hybridpm.model.toolframe`; mm and radians): the x .. yaw columns then hold the
+  *commands* in that tool frame, not platform poses (see :attr:`IKDData.platform_poses`).
 """
 
 from __future__ import annotations
 
 import io
+import json
 import math
 import os
 from dataclasses import dataclass
@@ -26,6 +37,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..model.design import Design
+from ..model.toolframe import ToolFrame, platform_from_commands
+from .designfile import design_from_dict, design_to_dict
 
 MAGIC = "# hybridpm ikd"
 VERSION = 1
@@ -53,12 +66,18 @@ class IKDData:
         Construction parameters (mm).
     samples : array (M, 13)
         time (s), x, y, z (mm), roll, pitch, yaw (deg), motors 1-3 (deg), pistons 1-3 (mm).
+    full_design : Design or None
+        The design of the ``# design:`` line (None in a file without one).
+    tool : ToolFrame or None
+        The tool frame of the ``# tool:`` line; the pose columns then hold commands.
     """
 
     inner_radius: float
     outer_radius: float
     stroke: float
     samples: np.ndarray
+    full_design: Design | None = None
+    tool: ToolFrame | None = None
 
     @property
     def times(self) -> np.ndarray:
@@ -67,10 +86,18 @@ class IKDData:
 
     @property
     def poses(self) -> np.ndarray:
-        """Poses in radians (x, y, z mm; roll, pitch, yaw rad), shape (M, 6)."""
+        """The pose columns in radians (x, y, z mm; roll, pitch, yaw rad), shape (M, 6):
+        platform poses, or commands in the tool frame of :attr:`tool`."""
         out = self.samples[:, 1:7].copy()
         out[:, 3:] = np.radians(out[:, 3:])
         return out
+
+    @property
+    def platform_poses(self) -> np.ndarray:
+        """Platform poses (M, 6) in radians and mm, converted from the tool frame if any."""
+        if self.tool is None:
+            return self.poses
+        return platform_from_commands(self.tool, self.poses).reshape(-1, 6)
 
     @property
     def actuators(self) -> np.ndarray:
@@ -80,7 +107,10 @@ class IKDData:
         return out
 
     def design(self) -> Design:
-        """The Design of the recorded construction parameters."""
+        """The recorded Design: the full one of the ``# design:`` line if there is one,
+        else the thesis design of the recorded radii and stroke."""
+        if self.full_design is not None:
+            return self.full_design
         return Design(self.inner_radius, self.outer_radius, self.stroke)
 
 
@@ -98,8 +128,12 @@ def sample_rows(times, poses, actuators) -> np.ndarray:
     return rows
 
 
-def format_ikd(design: Design, samples) -> str:
-    """The text of an ``.ikd`` file for ``design`` and sample rows (M, 13) in file units."""
+def format_ikd(design: Design, samples, tool: ToolFrame | None = None) -> str:
+    """The text of an ``.ikd`` file for ``design`` and sample rows (M, 13) in file units.
+
+    A design other than the thesis design of its radii adds the ``# design:`` line; a
+    ``tool`` adds the ``# tool:`` line (the rows' pose columns are then its commands).
+    """
     samples = np.asarray(samples, dtype=float).reshape(-1, 13)
     if not np.all(np.isfinite(samples)):
         raise ValueError("samples must be finite")
@@ -108,6 +142,12 @@ def format_ikd(design: Design, samples) -> str:
         f"# inner_radius: {design.inner_radius!r} mm",
         f"# outer_radius: {design.outer_radius!r} mm",
         f"# max_stroke: {design.stroke!r} mm",
+    ]
+    if design != Design(design.inner_radius, design.outer_radius, design.stroke):
+        header.append("# design: " + json.dumps(design_to_dict(design), separators=(",", ":")))
+    if tool is not None:
+        header.append("# tool: " + json.dumps(tool.as_dict(), separators=(",", ":")))
+    header += [
         f"# units: {UNITS}",
         "# " + " ".join(COLUMNS),
     ]
@@ -116,10 +156,12 @@ def format_ikd(design: Design, samples) -> str:
     return "\n".join(header + body) + "\n"
 
 
-def write_ikd(path: str | os.PathLike, design: Design, samples) -> None:
+def write_ikd(
+    path: str | os.PathLike, design: Design, samples, tool: ToolFrame | None = None
+) -> None:
     """Write an ``.ikd`` file (see :func:`format_ikd`)."""
     with open(path, "w", encoding="utf-8", newline="\n") as fh:
-        fh.write(format_ikd(design, samples))
+        fh.write(format_ikd(design, samples, tool))
 
 
 def read_ikd(source) -> IKDData:
@@ -153,7 +195,7 @@ def parse_ikd(text: str) -> IKDData:
     version = first[len(MAGIC) :].strip()
     if version != str(VERSION):
         raise IKDError(1, f"unsupported format version {version!r} (this reader knows {VERSION})")
-    params: dict[str, float] = {}
+    params: dict = {}
     body = len(lines)
     columns_seen = False
     for index in range(1, len(lines)):
@@ -173,8 +215,15 @@ def parse_ikd(text: str) -> IKDData:
         Design(params["inner_radius"], params["outer_radius"], params["max_stroke"])
     except ValueError as exc:
         raise IKDError(2, f"invalid construction parameters: {exc}") from None
+    radii = (params["inner_radius"], params["outer_radius"], params["max_stroke"])
+    full = params.get("design")
+    if full is not None:
+        number, full = full
+        if (full.inner_radius, full.outer_radius, full.stroke) != radii:
+            raise IKDError(number, "the design line's radii and stroke differ from the header's")
+    tool = params.get("tool")
     samples = _samples(lines, body)
-    return IKDData(params["inner_radius"], params["outer_radius"], params["max_stroke"], samples)
+    return IKDData(*radii, samples, full, None if tool is None else tool[1])
 
 
 def _samples(lines: list[str], body: int) -> np.ndarray:
@@ -204,7 +253,7 @@ def _samples(lines: list[str], body: int) -> np.ndarray:
     raise AssertionError("numpy rejected samples that the line parser accepts")  # pragma: no cover
 
 
-def _header_line(number: int, content: str, params: dict[str, float]) -> bool:
+def _header_line(number: int, content: str, params: dict) -> bool:
     """Take one header line; True if it is the column-name line."""
     if content.split() == COLUMNS:
         return True
@@ -224,7 +273,16 @@ def _header_line(number: int, content: str, params: dict[str, float]) -> bool:
             raise IKDError(number, f"{key} is not a number: {parts[0]!r}") from None
         if not math.isfinite(params[key]):
             raise IKDError(number, f"{key} is not finite")
+    elif key in _JSON_LINES:
+        try:
+            params[key] = (number, _JSON_LINES[key](json.loads(value)))
+        except ValueError as exc:
+            raise IKDError(number, f"bad {key} line: {exc}") from None
     return False
+
+
+#: Optional JSON header lines and what reads them.
+_JSON_LINES = {"design": design_from_dict, "tool": ToolFrame.from_dict}
 
 
 def _sample_line(number: int, line: str, previous_time: float | None) -> list[float]:

@@ -23,6 +23,12 @@ singular at every solution.  The solver therefore converges only linearly in tha
 direction, and its joint values agree with the pose-based Newton solver of
 :mod:`hybridpm.forward` to about the square root of the residual tolerance (the thesis's
 "accuracy limitation"); the pose fitted through the six points is much closer.
+
+The formulation is the thesis's own: it holds for the thesis layout only (base points on
+the radial first U-joint axes in the plane z = 0, no actuator offsets; any platform
+anchors).  A built machine's general geometry (:class:`hybridpm.model.design.LegGeometry`)
+is refused with a ``ValueError`` that says which part departs from it; the Newton solver of
+:mod:`hybridpm.kinematics.forward` handles every geometry.
 """
 
 from __future__ import annotations
@@ -33,7 +39,7 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from ..model.design import Design
-from ..model.legs import BRANCH_ANGLES, MOTOR_LEGS, PISTON_LEGS
+from ..model.legs import BRANCH_ANGLES, MOTOR_LEGS, PISTON_LEGS, RADIAL_AXES
 from ..model.pose import as_batch, euler_from_matrix
 
 #: Pairs (0-based) of platform points whose distances are the equations (4.4).
@@ -73,11 +79,31 @@ def recurrent_screw(Ei, Ej, alpha, a) -> np.ndarray:
     return np.stack(np.broadcast_arrays(Lk, Mk, Nk, Pk, Qk, Rk), axis=-1)
 
 
+def require_thesis_layout(design: Design) -> None:
+    """Raise ``ValueError`` unless ``design`` has the thesis layout of the module docstring."""
+    data = design.derived
+    problems = []
+    if not np.allclose(data.joint_axes, RADIAL_AXES, rtol=0.0, atol=1e-12):
+        problems.append("first U-joint axes not radial")
+    B = data.base_points
+    if not np.allclose(np.cross(B, RADIAL_AXES), 0.0, rtol=0.0, atol=1e-12 * design.outer_radius):
+        problems.append("base points off their radial axes")
+    if data.has_offsets:
+        problems.append("actuator offsets")
+    if problems:
+        raise ValueError(
+            "the thesis's screw formulation holds for the thesis layout only; this design "
+            "has " + ", ".join(problems) + " (use hybridpm.kinematics.forward_kinematics)"
+        )
+
+
 def branch_screws(design: Design, a13, a24, a35) -> np.ndarray:
     """Screws E1..E5 of every leg, shape (..., 6, 5, 6), for joint values (..., 6).
 
     The thesis design's base points are used; E4 and E5 are those of eq. (4.1).
+    ``ValueError`` for a design without the thesis layout (:func:`require_thesis_layout`).
     """
+    require_thesis_layout(design)
     a13, a24, a35 = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (a13, a24, a35)))
     c, s = np.cos(BRANCH_ANGLES), np.sin(BRANCH_ANGLES)
     zeros, ones = np.zeros(6), np.ones(6)
@@ -151,6 +177,7 @@ def thesis_forward_kinematics(design: Design, actuators, tol: float = 1e-9) -> T
     Starts as section 4.1.3 says: each outer leg's a13 from the neighbouring motor, each
     inner leg's a35 from the neighbouring piston, every a24 = pi/2.
     """
+    require_thesis_layout(design)
     act, _ = as_batch(actuators, 6, "actuators")
     act = act[0]
     motors, pistons = act[:3], act[3:]

@@ -59,7 +59,9 @@ class LegGeometry:
             try:
                 arr = np.array(value, dtype=float)
             except (TypeError, ValueError):
-                raise ValueError(f"{name} must be numbers of shape {shape}, got {value!r}") from None
+                raise ValueError(
+                    f"{name} must be numbers of shape {shape}, got {value!r}"
+                ) from None
             if arr.shape != shape:
                 raise ValueError(f"{name} must have shape {shape}, got {arr.shape}")
             if not np.all(np.isfinite(arr)):
@@ -68,7 +70,10 @@ class LegGeometry:
                 norms = np.linalg.norm(arr, axis=1)
                 if np.any(norms < 1e-12):
                     raise ValueError("joint_axes must be non-zero directions")
-                arr = arr / norms[:, None]
+                # Rows already of unit length are kept bit for bit, so a geometry read back
+                # from a file equals the one written (normalising twice can move an ulp).
+                unit = np.abs(norms - 1.0) <= 4e-16
+                arr = np.where(unit[:, None], arr, arr / norms[:, None])
             object.__setattr__(self, name, _tuples(arr))
 
     def as_dict(self) -> dict:
@@ -82,8 +87,10 @@ class LegGeometry:
 
 
 def _tuples(arr: np.ndarray):
-    return tuple(tuple(float(v) for v in row) for row in arr) if arr.ndim == 2 else tuple(
-        float(v) for v in arr
+    return (
+        tuple(tuple(float(v) for v in row) for row in arr)
+        if arr.ndim == 2
+        else tuple(float(v) for v in arr)
     )
 
 

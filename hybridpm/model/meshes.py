@@ -52,12 +52,14 @@ def universal_joints(design: Design) -> trimesh.Trimesh:
     """The six U-joint blocks, and on the inner legs the motor bodies on the radial axes."""
     s = sizes(design)
     parts = []
-    for v, (point, axis) in enumerate(zip(design.base_points, design.derived.joint_axes, strict=True)):
+    for v, (point, axis) in enumerate(
+        zip(design.base_points, design.derived.joint_axes, strict=True)
+    ):
         block = trimesh.creation.box(extents=[2 * s["joint"]] * 3)
         block.apply_translation(point)
         parts.append(block)
-        # The first U-joint axis is radial through the origin: draw it as a shaft, and on
-        # a motor leg as the motor that drives it.
+        # The first U-joint axis (radial in the thesis design, the built machine's own
+        # otherwise): drawn as a shaft, and on a motor leg as the motor that drives it.
         length = 4 * s["joint"] if v in MOTOR_LEGS else 2.6 * s["joint"]
         radius = 0.8 * s["joint"] if v in MOTOR_LEGS else 0.35 * s["joint"]
         shaft = trimesh.creation.cylinder(radius=radius, height=length, sections=24)
@@ -69,15 +71,29 @@ def universal_joints(design: Design) -> trimesh.Trimesh:
 
 
 def platform_plate(design: Design) -> trimesh.Trimesh:
-    """The moving platform in its own frame: a solid triangle through the outer anchors."""
-    corners = design.platform_points[1::2, :2]
+    """The moving platform in its own frame: a solid triangle through the outer anchors.
+
+    The plate lies in the plane of the three outer anchors (z' = 0 in the thesis design),
+    grown a little about their centroid so the balls sit on it.
+    """
+    corners = design.platform_points[1::2]
     s = sizes(design)
-    # Round the corners a little outside the anchors so the balls sit on the plate.
-    grown = corners * (1 + 1.2 * s["ball"] / design.platform_outer)
-    vertices_2d = np.asarray(grown)
-    faces_2d = np.array([[0, 1, 2]])
-    plate = trimesh.creation.extrude_triangulation(vertices_2d, faces_2d, height=s["plate"])
-    plate.apply_translation([0.0, 0.0, s["ball"] * 0.2])
+    centre = corners.mean(axis=0)
+    normal = np.cross(corners[1] - corners[0], corners[2] - corners[0])
+    normal /= np.linalg.norm(normal)
+    # The plane's frame: x towards the first corner (in the thesis design: the platform x
+    # axis turned to leg 2), y = normal x x; both the identity's in-plane axes up to a turn.
+    ex = np.cross([0.0, 1.0, 0.0], normal) if abs(normal[0]) > 0.9 else np.array([1.0, 0.0, 0.0])
+    ex = ex - (ex @ normal) * normal
+    ex /= np.linalg.norm(ex)
+    frame = np.stack([ex, np.cross(normal, ex), normal], axis=1)
+    local = (corners - centre) @ frame
+    grown = local[:, :2] * (1 + 1.2 * s["ball"] / design.platform_outer)
+    plate = trimesh.creation.extrude_triangulation(grown, np.array([[0, 1, 2]]), height=s["plate"])
+    transform = np.eye(4)
+    transform[:3, :3] = frame
+    transform[:3, 3] = centre + s["ball"] * 0.2 * normal
+    plate.apply_transform(transform)
     return plate
 
 

@@ -4,14 +4,15 @@ import io
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
-from support import DEFAULT, random_poses
+from support import DEFAULT, perturbed, random_poses
 
 from hybridpm import Design, inverse_kinematics
 from hybridpm.io.ikd import IKDError, format_ikd, parse_ikd, read_ikd, sample_rows, write_ikd
 from hybridpm.io.recording import Recording
+from hybridpm.model.toolframe import ToolFrame, platform_from_commands
 
 finite = st.floats(-1e6, 1e6, allow_nan=False, allow_infinity=False)
 
@@ -103,3 +104,43 @@ def test_a_file_without_samples_reads_as_empty(recwarn):
     data = parse_ikd(format_ikd(DEFAULT, np.empty((0, 13))))
     assert data.samples.shape == (0, 13)
     assert not [w for w in recwarn if "no data" in str(w.message)]
+
+
+def test_todays_files_are_written_and_read_as_before():
+    text = _valid_text()
+    assert "# design:" not in text and "# tool:" not in text
+    data = parse_ikd(text)
+    assert data.full_design is None and data.tool is None and data.design() == DEFAULT
+    assert format_ikd(data.design(), data.samples) == text
+
+
+@settings(max_examples=20, deadline=None)
+@given(st.integers(0, 2**31 - 1))
+def test_the_full_geometry_and_the_tool_round_trip_exactly(seed):
+    design = perturbed(DEFAULT, seed).with_changes(motor_range=(0.25, 2.9))
+    tool = ToolFrame((1.5, -2.0, 150.0), (0.1, -0.2, 0.3), (0.0, 0.0, -20.0))
+    rows = sample_rows([0.0, 0.5], [DEFAULT.reset_pose] * 2, [[1.5] * 3 + [2000.0] * 3] * 2)
+    text = format_ikd(design, rows, tool)
+    data = parse_ikd(text)
+    assert data.design() == design and data.tool == tool
+    np.testing.assert_array_equal(data.design().derived.base_points, design.derived.base_points)
+    assert format_ikd(data.design(), data.samples, data.tool) == text
+    np.testing.assert_allclose(
+        data.platform_poses, platform_from_commands(tool, data.poses), rtol=0, atol=0
+    )
+
+
+@pytest.mark.parametrize(
+    "line, reason",
+    [
+        ('# design: {"inner_radius": 1000', "bad design line: "),
+        ('# design: {"inner_radius": 1000, "outer_radius": 1600, "stroke": 2000}', "differ"),
+        ('# tool: {"tcp": [1, 2]}', "bad tool line: tcp must be 3"),
+    ],
+)
+def test_bad_design_and_tool_lines_name_the_line(line, reason):
+    lines = _valid_text().splitlines()
+    lines.insert(4, line)
+    with pytest.raises(IKDError) as info:
+        parse_ikd("\n".join(lines))
+    assert info.value.line == 5 and reason in info.value.reason

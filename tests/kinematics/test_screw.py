@@ -1,6 +1,7 @@
 """The thesis's screw formulation against the pose-based model and solver."""
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from support import DEFAULT, IMIDAS, random_poses, reachable_poses
@@ -86,3 +87,15 @@ def test_thesis_fk_on_the_appendix_c_input():
     assert thesis.success and newton.converged
     assert pose_distance(thesis.pose, newton.pose, 1.5) <= 1e-6
     np.testing.assert_allclose(inverse_kinematics(d, thesis.pose), act, atol=1e-6)
+
+
+def test_a_general_geometry_is_refused_with_the_reason():
+    from support import perturbed
+
+    with pytest.raises(ValueError, match="axes not radial, base points off their radial axes, actuator offsets"):
+        thesis_forward_kinematics(perturbed(DEFAULT, 1), inverse_kinematics(DEFAULT, DEFAULT.reset_pose))
+    with pytest.raises(ValueError, match="thesis layout"):
+        branch_screws(perturbed(DEFAULT, 1, offsets=False), 0.0, 0.0, 1.0)
+    # Other platform anchors keep the thesis layout: the screw route still applies.
+    other = Design(1000, 1500, 2000, platform_inner_radius=800, platform_outer_radius=1300)
+    assert thesis_forward_kinematics(other, inverse_kinematics(other, other.reset_pose)).success
