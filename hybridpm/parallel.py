@@ -8,8 +8,9 @@ threads would otherwise spin on the cores the chunks need.
 from __future__ import annotations
 
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from concurrent.futures import ThreadPoolExecutor
+from contextlib import contextmanager
 
 from threadpoolctl import ThreadpoolController
 
@@ -33,6 +34,24 @@ def _pool() -> ThreadPoolExecutor:
     return _POOL
 
 
+def _controller() -> ThreadpoolController:
+    global _BLAS
+    if _BLAS is None:
+        _BLAS = ThreadpoolController()
+    return _BLAS
+
+
+@contextmanager
+def serial_blas() -> Iterator[None]:
+    """BLAS on one thread inside the block.
+
+    For many small dense products and factorisations (a few hundred rows): BLAS's own
+    threads cost more there than they gain, many times more on a busy machine.
+    """
+    with _controller().limit(limits=1, user_api="blas"):
+        yield
+
+
 def for_chunks(work: Callable[[slice], None], n: int, chunk: int) -> None:
     """Call ``work(slice)`` for consecutive slices of ``range(n)`` of at most ``chunk`` items.
 
@@ -44,9 +63,6 @@ def for_chunks(work: Callable[[slice], None], n: int, chunk: int) -> None:
         for s in slices:
             work(s)
         return
-    global _BLAS
-    if _BLAS is None:
-        _BLAS = ThreadpoolController()
-    with _BLAS.limit(limits=1, user_api="blas"):
+    with _controller().limit(limits=1, user_api="blas"):
         for future in [_pool().submit(work, s) for s in slices]:
             future.result()

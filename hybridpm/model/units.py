@@ -69,6 +69,16 @@ def _converted(values, angles: np.ndarray, convert) -> np.ndarray:
     return out
 
 
+def flagged_to_display(values, angles) -> np.ndarray:
+    """Values (..., n) with the entries where ``angles`` (n,) is True in degrees."""
+    return _converted(values, np.asarray(angles, dtype=bool), np.degrees)
+
+
+def flagged_from_display(values, angles) -> np.ndarray:
+    """Values (..., n) from values whose entries where ``angles`` is True are degrees."""
+    return _converted(values, np.asarray(angles, dtype=bool), np.radians)
+
+
 def pose_to_display(poses) -> np.ndarray:
     """Poses (..., 6) with roll, pitch, yaw in degrees (lengths unchanged)."""
     return _converted(poses, POSE_ANGLES, np.degrees)
