@@ -47,7 +47,9 @@ def measure(truth, poses, noise, rng):
 def radial_truth(seed):
     """A perturbed machine with the reference's motor axes (the 42-parameter model)."""
     g = perturbed(DEFAULT, seed).geometry
-    return DEFAULT.with_changes(geometry=LegGeometry(g.base_points, g.platform_points, None, g.actuator_offsets))
+    return DEFAULT.with_changes(
+        geometry=LegGeometry(g.base_points, g.platform_points, None, g.actuator_offsets)
+    )
 
 
 @pytest.mark.parametrize("axes", [False, True])
@@ -60,7 +62,9 @@ def test_identification_jacobian_matches_central_differences(axes):
         h = np.zeros(params.size)
         h[j] = 1e-3 if j < 36 or j in (39, 40, 41) else 1e-5
         fd = (params.readings(values + h, poses) - params.readings(values - h, poses)) / (2 * h[j])
-        np.testing.assert_allclose(G[:, :, j], fd, atol=1e-7 * max(1.0, np.abs(fd).max()), err_msg=params.names[j])
+        np.testing.assert_allclose(
+            G[:, :, j], fd, atol=1e-7 * max(1.0, np.abs(fd).max()), err_msg=params.names[j]
+        )
 
 
 def test_parameters_represent_any_machine_and_the_axial_slide_changes_nothing():
@@ -68,15 +72,23 @@ def test_parameters_represent_any_machine_and_the_axial_slide_changes_nothing():
     truth = perturbed(DEFAULT, 8)
     poses = candidate_poses(DEFAULT, 50, seed=8)
     same = params.design(params.values(truth))
-    np.testing.assert_allclose(inverse_kinematics(same, poses), inverse_kinematics(truth, poses), atol=1e-12)
+    np.testing.assert_allclose(
+        inverse_kinematics(same, poses), inverse_kinematics(truth, poses), atol=1e-12
+    )
     # Sliding a motor leg's base point along its own axis: the readings do not move.
     g = truth.geometry
     base = np.array(g.base_points)
     base[MOTOR_LEGS] += 37.0 * np.array(g.joint_axes)[MOTOR_LEGS]
-    slid = truth.with_changes(geometry=LegGeometry(base, g.platform_points, g.joint_axes, g.actuator_offsets))
-    np.testing.assert_allclose(inverse_kinematics(slid, poses), inverse_kinematics(truth, poses), atol=1e-11)
+    slid = truth.with_changes(
+        geometry=LegGeometry(base, g.platform_points, g.joint_axes, g.actuator_offsets)
+    )
+    np.testing.assert_allclose(
+        inverse_kinematics(slid, poses), inverse_kinematics(truth, poses), atol=1e-11
+    )
     assert not np.allclose(params.values(slid)[[0, 12, 24]], params.values(truth)[[0, 12, 24]])
-    np.testing.assert_allclose(params.values(params.canonical(slid)), params.values(params.canonical(truth)), atol=1e-9)
+    np.testing.assert_allclose(
+        params.values(params.canonical(slid)), params.values(params.canonical(truth)), atol=1e-9
+    )
 
 
 @pytest.mark.parametrize("axes, rank", [(False, 39), (True, 45)])
@@ -107,7 +119,9 @@ def test_identifiable_parameters_come_back_within_their_standard_errors():
         z.append(((res.estimate - expected) / res.std_error)[ident.identifiable])
         # Noise level of the pose residual: the pose noise plus the readings' through J.
         ell = error_ellipsoid(truth, poses, NOISE.motor, NOISE.piston)
-        level = math.sqrt(3 * NOISE.position**2 + np.mean(np.trace(ell.covariance[:, :3, :3], axis1=1, axis2=2)))
+        level = math.sqrt(
+            3 * NOISE.position**2 + np.mean(np.trace(ell.covariance[:, :3, :3], axis1=1, axis2=2))
+        )
         ratios.append(res.rms_after["position"] / level)
         assert res.rms_before["position"] > 100 * level
     z = np.concatenate(z)
@@ -122,7 +136,9 @@ def test_motor_axes_are_identified_too():
     measured, readings = measure(truth, poses, NOISE, np.random.default_rng(11))
     res = calibrate(DEFAULT, measured, readings, axes=True, noise=NOISE)
     params = res.parameters
-    z = ((res.estimate - params.values(params.canonical(truth))) / res.std_error)[res.identifiability.identifiable]
+    z = ((res.estimate - params.values(params.canonical(truth))) / res.std_error)[
+        res.identifiability.identifiable
+    ]
     assert res.identifiability.rank == 45 and np.max(np.abs(z)) < 4.5
     assert res.rms_after["position"] < 0.05 < res.rms_before["position"]
     # The 42-parameter model cannot absorb tilted axes: its residual stays above the noise.
@@ -147,7 +163,9 @@ def test_a_robust_loss_resists_outliers():
 def test_selected_poses_identify_better_than_random_ones():
     candidates = candidate_poses(DEFAULT, 400, seed=2)
     params = GeometryParameters(DEFAULT)
-    G = np.matmul(whitening(DEFAULT, candidates, NOISE), params.jacobian(params.values(DEFAULT), candidates))
+    G = np.matmul(
+        whitening(DEFAULT, candidates, NOISE), params.jacobian(params.values(DEFAULT), candidates)
+    )
 
     def scores(idx):
         A = G[idx].reshape(-1, params.size)
@@ -168,7 +186,10 @@ def test_selected_poses_identify_better_than_random_ones():
 @pytest.mark.parametrize(
     "change, needle",
     [
-        (lambda x, q: (x[:6], q[:6]), "needs at least 7 measurements for 39 identifiable parameters, got 6"),
+        (
+            lambda x, q: (x[:6], q[:6]),
+            "needs at least 7 measurements for 39 identifiable parameters, got 6",
+        ),
         (lambda x, q: (x, q[:-1]), "differ in count"),
         (lambda x, q: (x[:, :5], q), "poses must have shape"),
         (lambda x, q: (x, np.where(q == q[0, 0], np.nan, q)), "finite"),

@@ -55,7 +55,9 @@ def test_file_on_disk_and_degree_forms(tmp_path):
     d = design_from_dict(by_hand)
     assert d.motor_range == (math.radians(20), math.radians(160))
     assert d.sphere_cone == math.radians(45)
-    np.testing.assert_array_equal(d.derived.offsets, np.radians([1, 2, 3, 0, 0, 0]) + [0, 0, 0, 4, 5, 6])
+    np.testing.assert_array_equal(
+        d.derived.offsets, np.radians([1, 2, 3, 0, 0, 0]) + [0, 0, 0, 4, 5, 6]
+    )
     assert design_from_dict(design_to_dict(d)) == d
 
 
@@ -67,14 +69,31 @@ def test_file_on_disk_and_degree_forms(tmp_path):
         ({"inner_radius": 1000, "outer_radius": 1500, "stroek": 2}, "unknown field 'stroek'"),
         ({"inner_radius": "big", "outer_radius": 1500}, "inner_radius must be a number"),
         ({"inner_radius": 1000, "outer_radius": 900}, "outer_radius"),
-        ({"inner_radius": 1000, "outer_radius": 1500, "motor_range": [1]}, "motor_range must be a list of 2"),
         (
-            {"inner_radius": 1000, "outer_radius": 1500, "motor_range": [0.2, 2], "motor_range_deg": [20, 160]},
+            {"inner_radius": 1000, "outer_radius": 1500, "motor_range": [1]},
+            "motor_range must be a list of 2",
+        ),
+        (
+            {
+                "inner_radius": 1000,
+                "outer_radius": 1500,
+                "motor_range": [0.2, 2],
+                "motor_range_deg": [20, 160],
+            },
             "not both",
         ),
-        ({"inner_radius": 1000, "outer_radius": 1500, "base_points": [[0, 0, 0]] * 5}, "base_points must be a list of 6 x 3"),
-        ({"inner_radius": 1000, "outer_radius": 1500, "joint_axes": [[0, 0, 0]] * 6}, "joint_axes must be non-zero"),
-        ({"inner_radius": 1000, "outer_radius": 1500, "actuator_offsets": [0, 0, 0, 0, 0, True]}, "actuator_offsets must be a number"),
+        (
+            {"inner_radius": 1000, "outer_radius": 1500, "base_points": [[0, 0, 0]] * 5},
+            "base_points must be a list of 6 x 3",
+        ),
+        (
+            {"inner_radius": 1000, "outer_radius": 1500, "joint_axes": [[0, 0, 0]] * 6},
+            "joint_axes must be non-zero",
+        ),
+        (
+            {"inner_radius": 1000, "outer_radius": 1500, "actuator_offsets": [0, 0, 0, 0, 0, True]},
+            "actuator_offsets must be a number",
+        ),
         ({"inner_radius": 1000, "outer_radius": 1500, "version": 9}, "version"),
     ],
 )
@@ -97,4 +116,6 @@ def test_unit_axes_are_kept_bit_for_bit():
     axes = rng.normal(size=(6, 3))
     once = LegGeometry(joint_axes=axes)
     assert LegGeometry(joint_axes=once.joint_axes) == once
-    assert Design(1000, 1500, geometry=once) == parse_design(format_design(Design(1000, 1500, geometry=once)))
+    assert Design(1000, 1500, geometry=once) == parse_design(
+        format_design(Design(1000, 1500, geometry=once))
+    )

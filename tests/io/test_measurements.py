@@ -34,7 +34,10 @@ def test_round_trip_and_comments(tmp_path):
         ("x,y,z\n1,2,3\n", "line 1: the header must be"),
         (HEADER + "\n", "no measurements"),
         (HEADER + "\n1,2,3\n", "line 2: expected 12 values, found 3"),
-        (HEADER + "\n" + ",".join(["1"] * 7 + ["abc"] + ["1"] * 4) + "\n", "line 2: motor2 is not a number: 'abc'"),
+        (
+            HEADER + "\n" + ",".join(["1"] * 7 + ["abc"] + ["1"] * 4) + "\n",
+            "line 2: motor2 is not a number: 'abc'",
+        ),
         (HEADER + "\n" + ",".join(["1"] * 11 + ["inf"]) + "\n", "line 2: piston3 is not finite"),
     ],
 )

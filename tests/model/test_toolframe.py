@@ -44,7 +44,9 @@ def test_rotations_about_the_pivot_keep_it_fixed(seed):
     commands = _commands(seed, 64)
     commands[:, :3] = commands[0, :3]  # one position, many orientations
     pivots = pivot_position(tool, platform_from_commands(tool, commands))
-    np.testing.assert_allclose(pivots, np.broadcast_to(commands[0, :3] + tool.pivot, pivots.shape), rtol=0, atol=1e-9)
+    np.testing.assert_allclose(
+        pivots, np.broadcast_to(commands[0, :3] + tool.pivot, pivots.shape), rtol=0, atol=1e-9
+    )
 
 
 @settings(max_examples=50, deadline=None)
@@ -66,7 +68,9 @@ def test_conversions_match_homogeneous_transforms_and_invert(seed):
     back = commands_from_platform(tool, platform)
     np.testing.assert_allclose(back[:, :3], commands[:, :3], atol=1e-9)
     np.testing.assert_allclose(rotation_matrix(back), rotation_matrix(commands), atol=1e-12)
-    np.testing.assert_allclose(rotation_matrix(tool_poses(tool, platform)), rotation_matrix(commands), atol=1e-12)
+    np.testing.assert_allclose(
+        rotation_matrix(tool_poses(tool, platform)), rotation_matrix(commands), atol=1e-12
+    )
 
 
 def test_the_default_tool_leaves_poses_alone_and_single_poses_work():
@@ -88,7 +92,10 @@ def test_the_default_tool_leaves_poses_alone_and_single_poses_work():
         (lambda: ToolFrame(tcp=(1, 2)), "tcp must be 3"),
         (lambda: ToolFrame(pivot=(0, 0, np.nan)), "pivot must be 3 finite"),
         (lambda: ToolFrame.from_display([1, 2, 3]), "tool must be 6"),
-        (lambda: ToolFrame.from_dict({"tcp": [0, 0, 0], "rot": [0, 0, 0]}), "unknown tool field 'rot'"),
+        (
+            lambda: ToolFrame.from_dict({"tcp": [0, 0, 0], "rot": [0, 0, 0]}),
+            "unknown tool field 'rot'",
+        ),
     ],
 )
 def test_bad_tool_frames_name_the_field(make, needle):
