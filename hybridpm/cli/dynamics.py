@@ -12,6 +12,7 @@ from ..dynamics.actuator_limits import ActuatorLimits, check_actuators
 from ..dynamics.inverse import inverse_dynamics
 from ..dynamics.massprops import MassProperties
 from ..io.ikd import read_ikd
+from ..io.trajectorycsv import read_trajectory_csv
 from ..kinematics import trajectory as tr
 from ..kinematics.inverse import reachability
 from ..kinematics.jacobian import conditioning
@@ -28,7 +29,10 @@ but quintic and file is about the reset pose (0, 0, stroke, 0, 0, 0)):
                                  rest to rest between two poses
   circle:RADIUS:PERIOD[:TURNS]   horizontal circle of the platform origin, TURNS (default 1)
   sine:COORD:AMPL:FREQ:T         COORD (x y z roll pitch yaw) + AMPL sin(2 pi FREQ t), T s
-  file:PATH                      a recorded .ikd file (time and pose columns)
+  file:PATH                      a recorded .ikd file (time and pose columns; a recording
+                                 in a tool frame is converted to platform poses)
+  csv:PATH                       a trajectory CSV: header time_s,x_mm,y_mm,z_mm,roll_deg,
+                                 pitch_deg,yaw_deg (any order; units s|ms, mm|cm|m, deg|rad)
 
 Efforts are motor torques (N m) and piston forces (N), positive towards increasing motor
 angle and piston length; speeds are rad/s and m/s.  Exit code 1 when a --max-* limit is
@@ -145,15 +149,17 @@ def parse_trajectory(spec: str, design, samples: int | None = None, length_unit:
     """
 
     kind, _, rest = spec.partition(":")
-    if kind == "file":
+    if kind in ("file", "csv"):
         if not rest:
-            raise UsageError(f"bad --trajectory {spec!r}: file needs a PATH")
+            raise UsageError(f"bad --trajectory {spec!r}: {kind} needs a PATH")
+        if kind == "csv":
+            return _csv(rest, samples, length_unit), []
         return _recorded(rest, design, samples, length_unit)
     fields = rest.split(":") if rest else []
     shapes = {"rest": (1,), "quintic": (2, 3), "circle": (2, 3), "sine": (4,)}
     if kind not in shapes:
         raise UsageError(
-            f"bad --trajectory {spec!r}: unknown kind {kind!r}; use rest, quintic, circle, sine or file"
+            f"bad --trajectory {spec!r}: unknown kind {kind!r}; use rest, quintic, circle, sine, file or csv"
         )
     if len(fields) not in shapes[kind]:
         counts = " or ".join(str(c) for c in shapes[kind])
@@ -195,7 +201,7 @@ def _recorded(path: str, design, samples: int | None, length_unit: str):
     except ValueError as exc:
         raise UsageError(f"{path}: {exc}") from None
     to_unit = length_scale("mm") / length_scale(length_unit)
-    poses = record.poses
+    poses = record.platform_poses
     poses[:, :3] *= to_unit
     notes = []
     given = np.array([design.inner_radius, design.outer_radius, design.stroke])
@@ -209,6 +215,15 @@ def _recorded(path: str, design, samples: int | None, length_unit: str):
         return tr.from_samples(record.times, poses, samples), notes
     except ValueError as exc:
         raise UsageError(f"{path}: {exc}") from None
+
+
+def _csv(path: str, samples: int | None, length_unit: str):
+    """A trajectory through the poses of a trajectory CSV (:mod:`hybridpm.io.trajectorycsv`)."""
+    try:
+        times, poses = read_trajectory_csv(path, length_unit)
+        return tr.from_samples(times, poses, samples)
+    except ValueError as exc:
+        raise UsageError(str(exc) if str(exc).startswith(path) else f"{path}: {exc}") from None
 
 
 def _run_dynamics(args) -> int:

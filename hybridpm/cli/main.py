@@ -9,7 +9,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from . import calibration, dynamics, kinematics, serve, synthesis, workspace
+from . import calibration, dynamics, kinematics, motion, serve, synthesis, workspace
 from .common import Parser, UsageError
 
 REGISTRARS = [
@@ -19,6 +19,7 @@ REGISTRARS = [
     dynamics.register,
     workspace.register,
     calibration.register,
+    motion.register,
 ]
 
 

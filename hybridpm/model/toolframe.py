@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .pose import as_batch, euler_from_matrix, rotation_matrix
+from .pose import as_batch, euler_from_matrix, euler_rate_matrix, rotation_matrix
 
 
 def _triple(name: str, value) -> tuple[float, float, float]:
@@ -113,7 +113,9 @@ def tool_poses(tool: ToolFrame, platform_poses) -> np.ndarray:
     arr, single = as_batch(platform_poses, 6)
     R = rotation_matrix(arr)
     R_tool = R @ rotation_matrix(tool.placement)
-    out = np.concatenate([arr[:, :3] + R @ np.array(tool.tcp), euler_from_matrix(R_tool) + 0.0], axis=1)
+    out = np.concatenate(
+        [arr[:, :3] + R @ np.array(tool.tcp), euler_from_matrix(R_tool) + 0.0], axis=1
+    )
     return out[0] if single else out
 
 
@@ -146,4 +148,22 @@ def pivot_position(tool: ToolFrame, platform_poses) -> np.ndarray:
     R = rotation_matrix(arr)
     R_tool = R @ rotation_matrix(tool.placement)
     out = arr[:, :3] + R @ np.array(tool.tcp) + R_tool @ np.array(tool.pivot)
+    return out[0] if single else out
+
+
+def platform_twists(tool: ToolFrame, commands, command_rates) -> np.ndarray:
+    """Platform twists (v, omega) (N, 6) for commands (N, 6) moving at ``command_rates``
+    (x', y', z', roll', pitch', yaw') (N, 6).
+
+    The tool and the platform turn together (omega = E(command) angle rates); the tool
+    origin moves at (x', y', z') - omega x R_tool c and the platform origin at that less
+    omega x R tcp.
+    """
+    arr, single = as_batch(commands, 6, "commands")
+    rates, _ = as_batch(command_rates, 6, "command_rates")
+    omega = np.einsum("nij,nj->ni", euler_rate_matrix(arr), rates[:, 3:])
+    R_tool = rotation_matrix(arr)
+    R = R_tool @ rotation_matrix(tool.placement).T
+    arm = R_tool @ np.array(tool.pivot) + R @ np.array(tool.tcp)
+    out = np.concatenate([rates[:, :3] - np.cross(omega, arm), omega], axis=1)
     return out[0] if single else out
