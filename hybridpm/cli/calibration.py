@@ -25,6 +25,15 @@ example:
   hybridpm calibrate measured.csv --design nominal.json --out calibrated.json --json"""
 
 
+#: The noise options: NoiseModel field, unit on the command line, what it is.
+_SIGMAS = (
+    ("position", "MM", "pose position (per coordinate)"),
+    ("orientation", "DEG", "pose orientation (per rotation component)"),
+    ("motor", "DEG", "motor reading"),
+    ("piston", "MM", "piston reading"),
+)
+
+
 def register(sub) -> None:
     """Add the ``calibrate`` sub-command."""
     p = sub.add_parser(
@@ -40,34 +49,16 @@ def register(sub) -> None:
     p.add_argument("--axes", action="store_true", help="identify the motor-axis directions too")
     p.add_argument("--loss", choices=LOSSES, default="linear", help="robust loss (default linear)")
     default = NoiseModel()
-    p.add_argument(
-        "--sigma-position",
-        type=float,
-        default=default.position,
-        metavar="MM",
-        help=f"pose position noise per coordinate (default {default.position:g})",
-    )
-    p.add_argument(
-        "--sigma-orientation",
-        type=float,
-        default=math.degrees(default.orientation),
-        metavar="DEG",
-        help=f"pose orientation noise (default {math.degrees(default.orientation):g})",
-    )
-    p.add_argument(
-        "--sigma-motor",
-        type=float,
-        default=math.degrees(default.motor),
-        metavar="DEG",
-        help=f"motor reading noise (default {math.degrees(default.motor):g})",
-    )
-    p.add_argument(
-        "--sigma-piston",
-        type=float,
-        default=default.piston,
-        metavar="MM",
-        help=f"piston reading noise (default {default.piston:g})",
-    )
+    for field, unit, what in _SIGMAS:
+        value = getattr(default, field)
+        shown = math.degrees(value) if unit == "DEG" else value
+        p.add_argument(
+            f"--sigma-{field}",
+            type=float,
+            default=shown,
+            metavar=unit,
+            help=f"{what} noise, 1 sigma (default {shown:g})",
+        )
     p.add_argument("--json", action="store_true")
     p.set_defaults(run=_run)
 
@@ -75,10 +66,12 @@ def register(sub) -> None:
 def _run(args) -> int:
     design = design_from(args)
     noise = NoiseModel(
-        args.sigma_position,
-        math.radians(args.sigma_orientation),
-        math.radians(args.sigma_motor),
-        args.sigma_piston,
+        **{
+            f: math.radians(getattr(args, f"sigma_{f}"))
+            if unit == "DEG"
+            else getattr(args, f"sigma_{f}")
+            for f, unit, _ in _SIGMAS
+        }
     )
     poses, readings = read_measurements(args.measurements)
     try:

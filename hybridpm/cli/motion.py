@@ -7,7 +7,8 @@ import argparse
 import math
 
 from ..analysis.trajectory_check import MIN_CONDITIONING, check_trajectory
-from ..io.trajectorycsv import format_setpoints, write_text
+from ..io.textfile import write_text
+from ..io.trajectorycsv import format_setpoints
 from ..kinematics.setpoints import platform_motion, setpoints
 from .common import (
     UsageError,

@@ -31,6 +31,7 @@ from dataclasses import fields
 import numpy as np
 
 from ..model.design import Design, LegGeometry
+from .textfile import read_parsed, write_text
 
 FORMAT = "hybridpm design"
 VERSION = 1
@@ -168,22 +169,9 @@ def parse_design(text: str) -> Design:
 
 def read_design(path: str | os.PathLike) -> Design:
     """Read a design file; ``ValueError`` starting with the path for a bad one."""
-    try:
-        with open(path, encoding="utf-8") as fh:
-            text = fh.read()
-    except OSError as exc:
-        raise ValueError(
-            f"cannot read design file {os.fspath(path)}: {exc.strerror or exc}"
-        ) from None
-    except UnicodeDecodeError:
-        raise ValueError(f"{os.fspath(path)}: not UTF-8 text") from None
-    try:
-        return parse_design(text)
-    except ValueError as exc:
-        raise ValueError(f"{os.fspath(path)}: {exc}") from None
+    return read_parsed(path, parse_design)
 
 
 def write_design(path: str | os.PathLike, design: Design) -> None:
     """Write ``design`` as a design file."""
-    with open(path, "w", encoding="utf-8", newline="\n") as fh:
-        fh.write(format_design(design))
+    write_text(path, format_design(design))

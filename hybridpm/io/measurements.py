@@ -21,6 +21,7 @@ from ..model.units import (
     pose_from_display,
     pose_to_display,
 )
+from .textfile import read_parsed, write_text
 
 COLUMNS = tuple("x,y,z,roll,pitch,yaw,motor1,motor2,motor3,piston1,piston2,piston3".split(","))
 HEADER = ",".join(COLUMNS)
@@ -64,17 +65,7 @@ def parse_measurements(text: str) -> tuple[np.ndarray, np.ndarray]:
 
 def read_measurements(path: str | os.PathLike) -> tuple[np.ndarray, np.ndarray]:
     """Read a measurement file; ``ValueError`` starting with the path for a bad one."""
-    try:
-        with open(path, encoding="utf-8") as fh:
-            text = fh.read()
-    except OSError as exc:
-        raise ValueError(f"cannot read {os.fspath(path)}: {exc.strerror or exc}") from None
-    except UnicodeDecodeError:
-        raise ValueError(f"{os.fspath(path)}: not UTF-8 text") from None
-    try:
-        return parse_measurements(text)
-    except ValueError as exc:
-        raise ValueError(f"{os.fspath(path)}: {exc}") from None
+    return read_parsed(path, parse_measurements)
 
 
 def format_measurements(poses, readings) -> str:
@@ -85,5 +76,4 @@ def format_measurements(poses, readings) -> str:
 
 def write_measurements(path: str | os.PathLike, poses, readings) -> None:
     """Write a measurement file (see :func:`format_measurements`)."""
-    with open(path, "w", encoding="utf-8", newline="\n") as fh:
-        fh.write(format_measurements(poses, readings))
+    write_text(path, format_measurements(poses, readings))

@@ -28,6 +28,7 @@ import os
 import numpy as np
 
 from ..model.units import LENGTH_UNITS, actuators_to_display, length_scale
+from .textfile import read_parsed
 
 _TIME_UNITS = {"s": 1.0, "ms": 1e-3}
 _ANGLE_UNITS = {"deg": math.pi / 180.0, "rad": 1.0}
@@ -124,17 +125,7 @@ def read_trajectory_csv(
     path: str | os.PathLike, length_unit: str = "mm"
 ) -> tuple[np.ndarray, np.ndarray]:
     """Read a trajectory file; ``ValueError`` starting with the path for a bad one."""
-    try:
-        with open(path, encoding="utf-8") as fh:
-            text = fh.read()
-    except OSError as exc:
-        raise ValueError(f"cannot read {os.fspath(path)}: {exc.strerror or exc}") from None
-    except UnicodeDecodeError:
-        raise ValueError(f"{os.fspath(path)}: not UTF-8 text") from None
-    try:
-        return parse_trajectory_csv(text, length_unit)
-    except ValueError as exc:
-        raise ValueError(f"{os.fspath(path)}: {exc}") from None
+    return read_parsed(path, lambda text: parse_trajectory_csv(text, length_unit))
 
 
 def format_trajectory_csv(times, poses) -> str:
@@ -156,12 +147,3 @@ def format_setpoints(times, actuators, rates=None) -> str:
         parts.append(actuators_to_display(rates))
     table = np.concatenate(parts, axis=1)
     return "\n".join([",".join(header)] + [",".join(map(repr, r)) for r in table.tolist()]) + "\n"
-
-
-def write_text(path: str | os.PathLike, text: str) -> None:
-    """Write a CSV text (``ValueError`` naming the path if it cannot be written)."""
-    try:
-        with open(path, "w", encoding="utf-8", newline="\n") as fh:
-            fh.write(text)
-    except OSError as exc:
-        raise ValueError(f"cannot write {os.fspath(path)}: {exc.strerror or exc}") from None

@@ -102,40 +102,11 @@ def test_stroke_is_required_with_the_radii_where_a_command_needs_it(capsys):
 def test_bad_design_file_is_one_line(capsys, tmp_path):
     bad = tmp_path / "bad.json"
     bad.write_text('{"inner_radius": 1000, "outer_radius": 1500, "joint_axes": 3}')
-    code, out, err = run(
-        capsys,
-        "fk",
-        "--design",
-        str(bad),
-        "--motors",
-        "90",
-        "90",
-        "90",
-        "--pistons",
-        "2000",
-        "2000",
-        "2000",
-    )
-    assert (
-        code == 2
-        and "joint_axes" in err
-        and "bad.json" in err
-        and len(err.strip().splitlines()) == 1
-    )
-    code, _, err = run(
-        capsys,
-        "fk",
-        "--design",
-        str(tmp_path / "none.json"),
-        "--motors",
-        "90",
-        "90",
-        "90",
-        "--pistons",
-        "2000",
-        "2000",
-        "2000",
-    )
+    home = ["--motors", "90", "90", "90", "--pistons", "2000", "2000", "2000"]
+    code, out, err = run(capsys, "fk", "--design", str(bad), *home)
+    assert code == 2 and "joint_axes" in err and "bad.json" in err
+    assert len(err.strip().splitlines()) == 1
+    code, _, err = run(capsys, "fk", "--design", str(tmp_path / "none.json"), *home)
     assert code == 2 and "cannot read" in err
 
 

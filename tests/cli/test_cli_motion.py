@@ -54,32 +54,11 @@ def test_a_bad_motion_is_reported_and_nothing_is_written(capsys, tmp_path):
     assert code == 1 and data["ok"] is False and data["first_bad"] > 0
     assert any("Piston" in r for r in data["reasons"]) and data["time_s"] > 0
     out = tmp_path / "sp.csv"
-    code, text, _ = run(
-        capsys,
-        "setpoints",
-        *RADII,
-        "--trajectory",
-        f"csv:{path}",
-        "--rate",
-        "100",
-        "--out",
-        str(out),
-    )
-    assert (
-        code == 1 and not out.exists() and "first bad sample" in text and "nothing written" in text
-    )
-    code, text, _ = run(
-        capsys,
-        "setpoints",
-        *RADII,
-        "--trajectory",
-        f"csv:{path}",
-        "--rate",
-        "100",
-        "--out",
-        str(out),
-        "--no-check",
-    )
+    argv = ["setpoints", *RADII, "--trajectory", f"csv:{path}", "--rate", "100", "--out", str(out)]
+    code, text, _ = run(capsys, *argv)
+    assert code == 1 and not out.exists() and "first bad sample" in text
+    assert "nothing written" in text
+    code, text, _ = run(capsys, *argv, "--no-check")
     assert code == 1 and out.exists()
 
 

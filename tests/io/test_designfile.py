@@ -103,7 +103,7 @@ def test_bad_files_name_the_field(data, needle):
 
 
 def test_unreadable_files_name_the_path(tmp_path):
-    with pytest.raises(ValueError, match="cannot read design file"):
+    with pytest.raises(ValueError, match="cannot read .*missing.json"):
         read_design(tmp_path / "missing.json")
     bad = tmp_path / "bad.json"
     bad.write_text("{inner_radius: 1}")
