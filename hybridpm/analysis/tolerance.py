@@ -28,6 +28,7 @@ regenerates the same samples everywhere.
 from __future__ import annotations
 
 import math
+import threading
 from dataclasses import dataclass
 
 import numpy as np
@@ -188,8 +189,8 @@ def tolerance_batch(
         for k in ("position_pct", "orientation_pct", "position_max", "orientation_max")
     }
     chunk = max(1, _CHUNK_VALUES // (6 * M))
-    starts = range(0, P, chunk)
-    worst = np.zeros((len(starts), 2, M), dtype=np.float32)
+    worst = np.zeros((2, M), dtype=np.float32)  # squared, over the poses done so far
+    lock = threading.Lock()
     # Single precision for the error matrix (the study's bulk): errors of 1e-7 relative.
     dev_t = np.ascontiguousarray(dev.T, dtype=np.float32)
     S32 = S.astype(np.float32)
@@ -201,7 +202,9 @@ def tolerance_batch(
         # Squared norms: order statistics and maxima are taken on them, roots at the end.
         for name, rows, k in (("position", slice(0, 3), 0), ("orientation", slice(3, 6), 1)):
             sq = errors[:, rows].sum(axis=1)
-            np.max(sq, axis=0, out=worst[s.start // chunk, k])
+            local = sq.max(axis=0)
+            with lock:
+                np.maximum(worst[k], local, out=worst[k])
             out[f"{name}_max"][s] = np.sqrt(sq.max(axis=1))
             out[f"{name}_pct"][s] = np.sqrt(np.partition(sq, rank, axis=1)[:, rank])
 
@@ -216,8 +219,8 @@ def tolerance_batch(
         **out,
         mean=mean,
         covariance=cov,
-        worst_position=np.sqrt(worst[:, 0].max(axis=0).astype(float)),
-        worst_orientation=np.sqrt(worst[:, 1].max(axis=0).astype(float)),
+        worst_position=np.sqrt(worst[0].astype(float)),
+        worst_orientation=np.sqrt(worst[1].astype(float)),
         position_variance=np.einsum("pij,pij->j", S[:, :3], S[:, :3]) * diag,
         orientation_variance=np.einsum("pij,pij->j", S[:, 3:], S[:, 3:]) * diag,
     )

@@ -9,7 +9,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from . import calibration, dynamics, kinematics, motion, serve, synthesis, workspace
+from . import calibration, dynamics, kinematics, motion, serve, synthesis, tolerance, workspace
 from .common import Parser, UsageError
 
 REGISTRARS = [
@@ -20,6 +20,7 @@ REGISTRARS = [
     workspace.register,
     calibration.register,
     motion.register,
+    tolerance.register,
 ]
 
 
