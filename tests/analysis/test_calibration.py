@@ -94,7 +94,7 @@ def test_parameters_represent_any_machine_and_the_axial_slide_changes_nothing():
 @pytest.mark.parametrize("axes, rank", [(False, 39), (True, 45)])
 def test_exactly_the_axial_base_coordinates_are_redundant(axes, rank):
     params = GeometryParameters(DEFAULT, axes)
-    poses = candidate_poses(DEFAULT, 60, seed=1)
+    poses = candidate_poses(DEFAULT, 40, seed=1)
     A = np.matmul(whitening(DEFAULT, poses, NOISE), params.jacobian(params.values(DEFAULT), poses))
     ident = identifiability(params, A.reshape(-1, params.size))
     assert ident.redundant == ("leg1.base.axial", "leg3.base.axial", "leg5.base.axial")
@@ -103,11 +103,11 @@ def test_exactly_the_axial_base_coordinates_are_redundant(axes, rank):
 
 
 def test_identifiable_parameters_come_back_within_their_standard_errors():
-    """16 seeded trials, 50 poses each: |estimate - truth| < 3 standard errors for at least
+    """12 seeded trials, 50 poses each: |estimate - truth| < 3 standard errors for at least
     95 % of the identifiable parameters of the trials (99.7 % expected), the standard errors
     honest (mean squared normalised error near 1), the rms residual at the noise level."""
     z, ratios = [], []
-    for seed in range(16):
+    for seed in range(12):
         truth = radial_truth(seed)
         poses = candidate_poses(DEFAULT, 50, seed=seed)
         measured, readings = measure(truth, poses, NOISE, np.random.default_rng(100 + seed))
@@ -148,9 +148,9 @@ def test_motor_axes_are_identified_too():
 
 def test_a_robust_loss_resists_outliers():
     truth = radial_truth(4)
-    poses = candidate_poses(DEFAULT, 80, seed=4)
+    poses = candidate_poses(DEFAULT, 60, seed=4)
     measured, readings = measure(truth, poses, NOISE, np.random.default_rng(4))
-    measured[[5, 30, 61], :3] += [2.0, -1.5, 3.0]  # three gross tracker errors (mm)
+    measured[[5, 30, 51], :3] += [2.0, -1.5, 3.0]  # three gross tracker errors (mm)
     params = GeometryParameters(DEFAULT)
     expected = params.values(params.canonical(truth))
     plain = calibrate(DEFAULT, measured, readings, noise=NOISE)

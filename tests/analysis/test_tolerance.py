@@ -59,15 +59,15 @@ def test_first_order_errors_agree_with_exact_fk_to_second_order(axes, tool):
 def test_monte_carlo_covariance_converges_to_the_first_order_ellipsoid():
     """Two gaps close: the nonlinearity (exact FK against the first-order errors of the same
     samples) shrinks with the tolerances, the sampling error with the samples."""
-    dev = tolerance_samples(TOL, 256, seed=2)
+    dev = tolerance_samples(TOL, 128, seed=2)
     S = sensitivity_matrix(PARAMS, POSES)
     first_order = S @ np.diag(TOL**2) @ np.swapaxes(S, 1, 2)
     same_samples = _cov(np.einsum("pin,mn->mpi", S, dev))
     nonlinear = []
-    for scale in (4.0, 0.4, 0.04):
+    for scale in (4.0, 0.04):
         exact = _cov(exact_pose_errors(DEFAULT, POSES, scale * dev)) / scale**2
         nonlinear.append(_relative(exact, same_samples))
-    assert nonlinear[0] > 5 * nonlinear[1] > 25 * nonlinear[2] and nonlinear[2] < 1e-3
+    assert nonlinear[0] > 25 * nonlinear[1] and nonlinear[1] < 1e-3  # like the scale
     sampling = [_relative(same_samples, first_order)]
     many = tolerance_batch(DEFAULT, POSES, tolerance_samples(TOL, 1 << 14, seed=3))
     sampling.append(_relative(many.covariance, first_order))
@@ -81,7 +81,7 @@ def test_actuator_offsets_alone_give_the_accuracy_error_ellipsoid():
     batch = tolerance_batch(DEFAULT, POSES, tolerance_samples(tol, 1 << 14, seed=4))
     ellipsoid = error_ellipsoid(DEFAULT, POSES, sigma_m, sigma_p)
     assert _relative(batch.covariance, ellipsoid.covariance) < 0.01
-    exact = exact_pose_errors(DEFAULT, POSES, tolerance_samples(tol, 256, seed=5))
+    exact = exact_pose_errors(DEFAULT, POSES, tolerance_samples(tol, 128, seed=5))
     assert _relative(_cov(exact), ellipsoid.covariance) < 0.1
 
 

@@ -23,7 +23,20 @@ def run(capsys, *argv):
 
 def test_tolerance_report_matches_the_core_study(capsys):
     argv = ["tolerance", *RADII, "--base", "0.05", "--motor-offset", "0.01", "--samples", "1024"]
-    code, out, err = run(capsys, *argv, "--trajectory", "circle:200:2", "--tool", "0", "0", "100", "0", "0", "0", "--json")
+    code, out, err = run(
+        capsys,
+        *argv,
+        "--trajectory",
+        "circle:200:2",
+        "--tool",
+        "0",
+        "0",
+        "100",
+        "0",
+        "0",
+        "0",
+        "--json",
+    )
     data = json.loads(out)
     assert code == 0 and err == "" and data["poses"] == 501 and len(data["sensitivities"]) == 10
     design = Design(1000, 1500, 2000)
@@ -32,7 +45,9 @@ def test_tolerance_report_matches_the_core_study(capsys):
     tol = tolerance_vector(GeometryParameters(design), base=0.05, motor_offset=math.radians(0.01))
     core = tolerance_study(design, poses, tol, 1024, tool=tool)
     np.testing.assert_allclose(data["position_p95_mm"], core.position_pct, rtol=1e-9)
-    np.testing.assert_allclose(data["orientation_worst_deg"], math.degrees(core.orientation_worst), rtol=1e-9)
+    np.testing.assert_allclose(
+        data["orientation_worst_deg"], math.degrees(core.orientation_worst), rtol=1e-9
+    )
     assert data["sensitivities"][0]["name"] == core.sensitivities[0]["name"]
     assert data["validation"]["max_difference"] < 0.01
     code, out, _ = run(capsys, *argv, "--poses", "30")

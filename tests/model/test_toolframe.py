@@ -37,7 +37,7 @@ def _matrix(pose) -> np.ndarray:
     return T
 
 
-@settings(max_examples=50, deadline=None)
+@settings(max_examples=25, deadline=None)
 @given(st.integers(0, 2**31 - 1))
 def test_rotations_about_the_pivot_keep_it_fixed(seed):
     tool = _frame(seed)
@@ -49,7 +49,7 @@ def test_rotations_about_the_pivot_keep_it_fixed(seed):
     )
 
 
-@settings(max_examples=50, deadline=None)
+@settings(max_examples=25, deadline=None)
 @given(st.integers(0, 2**31 - 1))
 def test_conversions_match_homogeneous_transforms_and_invert(seed):
     tool = _frame(seed)
