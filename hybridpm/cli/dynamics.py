@@ -22,7 +22,7 @@ from .common import UsageError, add_design_arguments, design_from, emit
 
 SPEC_HELP = """\
 trajectory SPEC (lengths in the design unit, angles in degrees, times in s; every motion
-but quintic and file is about the reset pose (0, 0, stroke, 0, 0, 0)):
+but quintic, file and csv is about the reset pose (0, 0, stroke, 0, 0, 0)):
   rest:T                         at rest for T s
   quintic:X,Y,Z,R,P,W:T          rest to rest from the reset pose to pose X..W in T s
   quintic:X,Y,Z,R,P,W:X,Y,Z,R,P,W:T
