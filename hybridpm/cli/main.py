@@ -9,7 +9,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from . import dynamics, kinematics, serve, synthesis, workspace
+from . import calibration, dynamics, kinematics, motion, serve, synthesis, tolerance, workspace
 from .common import Parser, UsageError
 
 REGISTRARS = [
@@ -18,6 +18,9 @@ REGISTRARS = [
     synthesis.register,
     dynamics.register,
     workspace.register,
+    calibration.register,
+    motion.register,
+    tolerance.register,
 ]
 
 
