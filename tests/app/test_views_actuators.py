@@ -168,7 +168,7 @@ def test_a_search_overtaken_by_a_pose_change_is_dropped(session):
     panel = session.view(ActuatorsView)
     press(panel.modes_button)
     session.view(PoseView).sliders[0].value = 50.0
-    wait_for(lambda: not panel.modes_button.disabled, timeout=60, what="the search's end")
+    wait_for(lambda: not panel.search.busy, timeout=60, what="the search's end")
     assert panel.ghosts.count == 0 and "pose changed during the search" in panel.modes_text.content
 
 
@@ -189,7 +189,7 @@ def test_the_history_chart_holds_the_recent_actuator_values(session):
 
 def run_sweep(panel) -> None:
     press(panel.run_button)
-    wait_for(lambda: not panel.run_button.disabled, timeout=60, what="the sweep")
+    wait_for(lambda: not panel.job.busy, timeout=60, what="the sweep")
 
 
 def test_the_sweep_plots_the_thesis_case_and_a_custom_choice(session):
