@@ -1,0 +1,136 @@
+"""Trajectories named by a short text, the ``SPEC`` of the command line and the app.
+
+A spec is ``KIND:FIELD:...`` with lengths in the design unit, angles in degrees and times
+in seconds; every motion but ``quintic`` and ``file`` is about the reset pose:
+
+- ``rest:T``: at rest for T s;
+- ``quintic:X,Y,Z,R,P,W:T``: rest to rest from the reset pose to that pose in T s, or
+  ``quintic:X,Y,Z,R,P,W:X,Y,Z,R,P,W:T`` between two poses;
+- ``circle:RADIUS:PERIOD[:TURNS]``: horizontal circle of the platform origin;
+- ``sine:COORD:AMPL:FREQ:T``: COORD (x y z roll pitch yaw) + AMPL sin(2 pi FREQ t);
+- ``file:PATH``: a recorded ``.ikd`` file (time and pose columns, in millimetres).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..io.ikd import read_ikd
+from ..model.design import Design
+from ..model.units import length_scale
+from . import trajectory as tr
+
+#: Samples of a generated motion unless told otherwise.
+DEFAULT_SAMPLES = 501
+_FIELDS = {"rest": (1,), "quintic": (2, 3), "circle": (2, 3), "sine": (4,)}
+
+
+def parse_spec(
+    spec: str, design: Design, samples: int | None = None, length_unit="mm"
+) -> tuple[tr.Trajectory, list[str]]:
+    """The trajectory named by ``spec`` and warnings about it.
+
+    Parameters
+    ----------
+    spec : str
+        See the module docstring; lengths in ``length_unit``, like the design.
+    samples : int, optional
+        Evenly spaced samples (default ``DEFAULT_SAMPLES``; for a file, its recorded times).
+
+    Returns
+    -------
+    (Trajectory, list of str)
+
+    Raises
+    ------
+    ValueError
+        Naming the spec and what is wrong with it, or the file that cannot be read.
+    """
+    if not isinstance(spec, str):
+        raise ValueError(f"a trajectory spec must be text, got {type(spec).__name__}")
+    kind, _, rest = spec.partition(":")
+    if kind == "file":
+        if not rest:
+            raise ValueError(f"bad trajectory {spec!r}: file needs a PATH")
+        return _recorded(rest, design, samples, length_unit)
+    fields = rest.split(":") if rest else []
+    if kind not in _FIELDS:
+        raise ValueError(
+            f"bad trajectory {spec!r}: unknown kind {kind!r}; use rest, quintic, circle, sine or file"
+        )
+    if len(fields) not in _FIELDS[kind]:
+        counts = " or ".join(str(c) for c in _FIELDS[kind])
+        raise ValueError(
+            f"bad trajectory {spec!r}: {kind} takes {counts} ':'-separated fields, got {len(fields)}"
+        )
+    n = DEFAULT_SAMPLES if samples is None else samples
+    try:
+        return _generated(kind, fields, design.reset_pose, n), []
+    except ValueError as exc:
+        raise ValueError(f"bad trajectory {spec!r}: {exc}") from None
+
+
+def _number(text: str, what: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise ValueError(f"{what} must be a number, got {text!r}") from None
+    if not math.isfinite(value):
+        raise ValueError(f"{what} must be finite")
+    return value
+
+
+def _spec_pose(text: str) -> np.ndarray:
+    parts = text.split(",")
+    if len(parts) != 6:
+        raise ValueError(
+            f"a pose needs 6 comma-separated numbers X,Y,Z,ROLL,PITCH,YAW, got {text!r}"
+        )
+    pose = np.array([_number(v, "a pose value") for v in parts])
+    pose[3:] = np.radians(pose[3:])
+    return pose
+
+
+def _generated(kind: str, fields: list[str], home: np.ndarray, n: int):
+    if kind == "rest":
+        return tr.hold(home, _number(fields[0], "T"), n)
+    if kind == "quintic":
+        poses = [_spec_pose(f) for f in fields[:-1]]
+        start, goal = (home, poses[0]) if len(poses) == 1 else poses
+        return tr.quintic(start, goal, _number(fields[-1], "T"), n)
+    if kind == "circle":
+        turns = _number(fields[2], "TURNS") if len(fields) == 3 else 1.0
+        radius, period = _number(fields[0], "RADIUS"), _number(fields[1], "PERIOD")
+        return tr.circle(home, radius, period, n, turns)
+    amplitude = _number(fields[1], "AMPL")
+    if fields[0] in tr.COORDINATES[3:]:
+        amplitude = math.radians(amplitude)
+    frequency, duration = _number(fields[2], "FREQ"), _number(fields[3], "T")
+    return tr.sine(home, fields[0], amplitude, frequency, duration, n)
+
+
+def _recorded(path: str, design: Design, samples: int | None, length_unit):
+    """A trajectory through the poses of an ``.ikd`` file (which holds millimetres)."""
+    try:
+        record = read_ikd(path)
+    except OSError as exc:
+        raise ValueError(f"cannot read {path}: {exc.strerror or exc}") from None
+    except ValueError as exc:
+        raise ValueError(f"{path}: {exc}") from None
+    to_unit = length_scale("mm") / length_scale(length_unit)
+    poses = record.poses
+    poses[:, :3] *= to_unit
+    notes = []
+    given = np.array([design.inner_radius, design.outer_radius, design.stroke])
+    recorded = np.array([record.inner_radius, record.outer_radius, record.stroke]) * to_unit
+    if not np.allclose(given, recorded, rtol=1e-9):
+        notes.append(
+            f"warning: {path} was recorded with radii {record.inner_radius:g}, "
+            f"{record.outer_radius:g} mm and stroke {record.stroke:g} mm, not the ones given"
+        )
+    try:
+        return tr.from_samples(record.times, poses, samples), notes
+    except ValueError as exc:
+        raise ValueError(f"{path}: {exc}") from None
