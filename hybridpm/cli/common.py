@@ -8,8 +8,9 @@ import math
 
 import numpy as np
 
+from ..dynamics.massprops import STANDARD_GRAVITY, MassProperties
 from ..model.design import Design
-from ..model.units import pose_from_display, pose_to_display
+from ..model.units import length_scale, pose_from_display, pose_to_display
 
 
 class UsageError(Exception):
@@ -36,6 +37,58 @@ def design_from(args: argparse.Namespace) -> Design:
     if args.stroke is not None:
         kwargs["stroke"] = args.stroke
     return Design(**kwargs)
+
+
+def add_mass_arguments(parser: argparse.ArgumentParser, mass_default: float | None = None) -> None:
+    """The length unit and the moving masses (``--mass`` required unless it has a default)."""
+    parser.add_argument(
+        "--length-unit",
+        default="mm",
+        choices=("mm", "cm", "m"),
+        help="unit of the design lengths (default mm)",
+    )
+    parser.add_argument(
+        "--mass",
+        type=float,
+        required=mass_default is None,
+        default=mass_default,
+        metavar="KG",
+        help="platform mass, a uniform triangular plate through the outer anchors"
+        + ("" if mass_default is None else f" (default {mass_default:g})"),
+    )
+    parser.add_argument(
+        "--payload", type=float, default=0.0, metavar="KG", help="point payload mass"
+    )
+    parser.add_argument(
+        "--payload-offset",
+        type=float,
+        nargs=3,
+        default=(0.0, 0.0, 0.0),
+        metavar=("X", "Y", "Z"),
+        help="payload position in the platform frame (design unit)",
+    )
+    parser.add_argument(
+        "--motor-inertia",
+        type=float,
+        default=0.0,
+        metavar="KGM2",
+        help="inertia of each rotating input link about its motor axis",
+    )
+
+
+def massprops_from(args: argparse.Namespace, design: Design) -> MassProperties:
+    """The mass properties named by :func:`add_mass_arguments` (and ``--rod-mass``,
+    ``--gravity`` where a command has them), SI."""
+    scale = length_scale(args.length_unit)
+    return MassProperties.uniform(
+        args.mass,
+        design.platform_outer * scale,
+        payload=args.payload,
+        payload_com=np.asarray(args.payload_offset) * scale,
+        motor_inertia=args.motor_inertia,
+        rod_mass=getattr(args, "rod_mass", 0.0),
+        gravity=getattr(args, "gravity", STANDARD_GRAVITY),
+    )
 
 
 def emit(payload, as_json: bool, text: str) -> None:

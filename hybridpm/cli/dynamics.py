@@ -10,13 +10,19 @@ import numpy as np
 
 from ..dynamics.actuator_limits import ActuatorLimits, check_actuators
 from ..dynamics.inverse import inverse_dynamics
-from ..dynamics.massprops import MassProperties
 from ..kinematics.inverse import reachability
 from ..kinematics.jacobian import conditioning
 from ..kinematics.trajectory_spec import DEFAULT_SAMPLES, parse_spec
 from ..model.legs import ACTUATOR_NAMES
 from ..model.units import length_scale
-from .common import UsageError, add_design_arguments, design_from, emit
+from .common import (
+    UsageError,
+    add_design_arguments,
+    add_mass_arguments,
+    design_from,
+    emit,
+    massprops_from,
+)
 
 SPEC_HELP = """\
 trajectory SPEC (lengths in the design unit, angles in degrees, times in s; every motion
@@ -27,11 +33,16 @@ but quintic and file is about the reset pose (0, 0, stroke, 0, 0, 0)):
                                  rest to rest between two poses
   circle:RADIUS:PERIOD[:TURNS]   horizontal circle of the platform origin, TURNS (default 1)
   sine:COORD:AMPL:FREQ:T         COORD (x y z roll pitch yaw) + AMPL sin(2 pi FREQ t), T s
-  file:PATH                      a recorded .ikd file (time and pose columns)
+  file:PATH                      a recorded .ikd file (time and pose columns)"""
+
+DYNAMICS_HELP = (
+    SPEC_HELP
+    + """
 
 Efforts are motor torques (N m) and piston forces (N), positive towards increasing motor
 angle and piston length; speeds are rad/s and m/s.  Exit code 1 when a --max-* limit is
 exceeded, 2 on bad input."""
+)
 
 #: Inverse condition number of the homogeneous Jacobian below which the output warns.
 _NEAR_SINGULAR = 1e-3
@@ -44,39 +55,11 @@ def register(sub) -> None:
         "dynamics",
         help="actuator torques, forces and speeds along a trajectory",
         description="Inverse dynamics along a platform trajectory (SI results).",
-        epilog=SPEC_HELP,
+        epilog=DYNAMICS_HELP,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     add_design_arguments(p, stroke_required=True)
-    p.add_argument(
-        "--length-unit",
-        default="mm",
-        choices=("mm", "cm", "m"),
-        help="unit of the design lengths (default mm)",
-    )
-    p.add_argument(
-        "--mass",
-        type=float,
-        required=True,
-        metavar="KG",
-        help="platform mass, a uniform triangular plate through the outer anchors",
-    )
-    p.add_argument("--payload", type=float, default=0.0, metavar="KG", help="point payload mass")
-    p.add_argument(
-        "--payload-offset",
-        type=float,
-        nargs=3,
-        default=(0.0, 0.0, 0.0),
-        metavar=("X", "Y", "Z"),
-        help="payload position in the platform frame (design unit)",
-    )
-    p.add_argument(
-        "--motor-inertia",
-        type=float,
-        default=0.0,
-        metavar="KGM2",
-        help="inertia of each rotating input link about its motor axis",
-    )
+    add_mass_arguments(p)
     p.add_argument(
         "--rod-mass",
         type=float,
@@ -130,15 +113,7 @@ def _run_dynamics(args) -> int:
     design = design_from(args)
     scale = length_scale(args.length_unit)
     traj, notes = parse_trajectory(args.trajectory, design, args.samples, args.length_unit)
-    mass = MassProperties.uniform(
-        args.mass,
-        design.platform_outer * scale,
-        payload=args.payload,
-        payload_com=np.asarray(args.payload_offset) * scale,
-        motor_inertia=args.motor_inertia,
-        rod_mass=args.rod_mass,
-        gravity=args.gravity,
-    )
+    mass = massprops_from(args, design)
     limits = ActuatorLimits(
         args.max_torque, args.max_force, args.max_motor_speed, args.max_piston_speed
     )

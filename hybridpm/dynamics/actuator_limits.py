@@ -104,7 +104,7 @@ def check_actuators(result: DynamicsResult, limits: ActuatorLimits) -> list[Exce
     for first, quantity, unit, values, limit in series:
         over = np.abs(values) > limit
         for k in np.flatnonzero(over.any(axis=0)):
-            for start, stop in _runs(over[:, k]):
+            for start, stop in mask_runs(over[:, k]):
                 peak = start + int(np.argmax(np.abs(values[start:stop, k])))
                 found.append(
                     Exceedance(
@@ -122,7 +122,7 @@ def check_actuators(result: DynamicsResult, limits: ActuatorLimits) -> list[Exce
     return sorted(found, key=lambda e: (order[e.actuator], e.quantity, e.start))
 
 
-def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
+def mask_runs(mask: np.ndarray) -> list[tuple[int, int]]:
     """(start, stop) index pairs of the runs of True in a 1-d mask."""
     edges = np.diff(np.concatenate([[0], mask.astype(np.int8), [0]]))
     return list(zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1), strict=True))

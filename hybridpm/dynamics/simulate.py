@@ -1,0 +1,386 @@
+"""Closed-loop simulation of a trajectory on the design's MuJoCo model (:mod:`.mjcf`).
+
+The trajectory is the reference.  hybridpm's inverse dynamics are evaluated once at its
+samples, and a controller at ``rate`` Hz follows it, the reference interpolated between
+samples (cubic Hermite for positions with their rates, linear for the efforts).  With the
+actuator errors e = q_d - q and edot = qdot_d - qdot (q measured), the controllers are
+
+- ``computed-torque``: tau = tau_ff + Kp e + Kd edot, the inverse dynamics of the
+  model's own mass properties as feedforward plus a PD on the actuator errors;
+- ``pd``: tau = Kp e + Kd edot, no feedforward (so gravity leaves a steady error);
+- ``feedforward``: tau = tau_ff alone (open loop: the machine drifts away from any error,
+  exponentially, so only short motions stay close).
+
+Kp = kp diag(M0) and Kd = kd diag(M0), where M0 holds the inertia factors
+(:func:`~hybridpm.dynamics.lagrange.mass_matrix`) in the reset pose: kp (1/s^2) and kd (1/s)
+mean the same for motors and pistons (the defaults, 900 and 60, place each loop near a
+critically damped 30 rad/s).  The feedforward of a control step is the one at its midpoint,
+which makes up for holding it over the step.  The PD is MuJoCo's (each actuator's affine
+bias), so whole chunks run in MuJoCo's ``rollout``; the reference and the feedforward are
+updated at the control rate, the feedback at every physics step (the same at 1 kHz, one
+step per control period).  Efforts beyond the limits are clipped by the actuators'
+``forcerange`` and reported as saturation.  Sensor noise (seeded, Gaussian) on the measured
+actuator positions and rates enters the feedback through the reference.
+
+A :class:`Simulation` runs in chunks (:meth:`Simulation.step`), so a caller can show
+progress, play back what has run and stop; :meth:`Simulation.result` gives the series so
+far (:class:`~hybridpm.dynamics.simresult.SimulationResult`).  Kinematic series are in the
+design unit and radians, efforts in SI (N m, N); the platform pose is MuJoCo's body pose.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import time
+
+import mujoco
+import numpy as np
+from mujoco import rollout
+
+from ..kinematics.inverse import reachability
+from ..kinematics.trajectory import Trajectory
+from ..model.design import Design
+from ..model.units import DEFAULT_LENGTH_UNIT, length_scale
+from .inverse import inverse_dynamics
+from .lagrange import mass_matrix
+from .massprops import MassProperties
+from .mjcf import DEFAULT_TIMESTEP, MjcfModel, build_model, model_massprops
+from .simresult import Recorder, SimulationResult
+
+#: Controller names.
+CONTROLLERS = ("computed-torque", "pd", "feedforward")
+#: Default control rate (Hz).
+DEFAULT_RATE = 1000.0
+#: Default gains (1/s^2 and 1/s), scaled by the inertia factors.
+DEFAULT_KP, DEFAULT_KD = 900.0, 60.0
+#: Rate (Hz) at which the simulated poses are checked for singularities and limits.
+EVENT_RATE = 50.0
+#: Most control steps of one simulation (200 s at 1 kHz), which bounds its memory.
+MAX_STEPS = 200_001
+#: Control steps per chunk of :meth:`Simulation.run`.
+DEFAULT_CHUNK = 1000
+
+_FULL_STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS.value
+
+
+class Simulation:
+    """A trajectory tracked on the MuJoCo model of a design, run in chunks.
+
+    Parameters
+    ----------
+    design : Design
+        Lengths in ``length_unit`` (metres per unit or a unit name; default mm).
+    massprops : MassProperties
+        SI mass properties (massless leg bodies get stand-ins, see :mod:`.mjcf`; the
+        feedforward uses the mass properties of the model).
+    trajectory : Trajectory
+        The reference (design unit); it must stay inside the design's limits.
+    controller : str
+        One of :data:`CONTROLLERS`.
+    kp, kd : float or array (6,)
+        Gains (1/s^2, 1/s), scaled by the inertia factors (see the module docstring).
+    max_torque, max_force : float or array (3,)
+        Effort limits (N m, N); inf for none.
+    position_noise, rate_noise : float or array (6,)
+        Standard deviations of the noise on the measured actuator positions (rad, design
+        unit) and rates (rad/s, design unit/s).
+    seed : int, optional
+        Seed of the noise.
+    rate : float
+        Control rate (Hz).
+    max_timestep : float
+        Longest physics step (s); a control period is split into equal steps.
+
+    Raises
+    ------
+    ValueError
+        On bad arguments (naming them), a trajectory outside the limits (with the first
+        time and the reasons), a singular pose, or a model MuJoCo cannot compile.
+    """
+
+    def __init__(
+        self,
+        design: Design,
+        massprops: MassProperties,
+        trajectory: Trajectory,
+        *,
+        controller: str = "computed-torque",
+        kp=DEFAULT_KP,
+        kd=DEFAULT_KD,
+        max_torque=math.inf,
+        max_force=math.inf,
+        position_noise=0.0,
+        rate_noise=0.0,
+        seed: int | None = None,
+        rate: float = DEFAULT_RATE,
+        max_timestep: float = DEFAULT_TIMESTEP,
+        length_unit=DEFAULT_LENGTH_UNIT,
+    ):
+        if controller not in CONTROLLERS:
+            raise ValueError(
+                f"unknown controller {controller!r}; use one of {', '.join(CONTROLLERS)}"
+            )
+        if not isinstance(trajectory, Trajectory):
+            raise ValueError(f"trajectory must be a Trajectory, got {type(trajectory).__name__}")
+        scale = length_scale(length_unit)
+        to_si = np.array([1.0] * 3 + [scale] * 3)
+        self._noise = (
+            _nonnegative("position_noise", position_noise) * to_si,
+            _nonnegative("rate_noise", rate_noise) * to_si,
+        )
+        self._rng = np.random.default_rng(seed)
+        self._times = _control_times(trajectory, _positive("rate", rate))
+        period = float(self._times[1] - self._times[0])
+        self._substeps = math.ceil(period / _positive("max_timestep", max_timestep) - 1e-9)
+        _check_reachable(design, trajectory)
+        self.controller, self.design, self.trajectory = controller, design, trajectory
+        carried = model_massprops(design, massprops, scale)
+        if controller == "feedforward":
+            gains = (np.zeros(6), np.zeros(6))
+        else:
+            inertia = np.diag(mass_matrix(design, carried, design.reset_pose, scale))
+            gains = (_nonnegative("kp", kp) * inertia, _nonnegative("kd", kd) * inertia)
+        self.model: MjcfModel = build_model(
+            design,
+            carried,
+            scale,
+            max_torque=max_torque,
+            max_force=max_force,
+            timestep=period / self._substeps,
+            gains=gains,
+        )
+        # A diverging state must stay visible (non-finite) instead of being reset.
+        self.model.model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_AUTORESET
+        self._gains = gains
+        self._reference = inverse_dynamics(design, self.model.massprops, trajectory, scale)
+        self.data = mujoco.MjData(self.model.model)
+        self.model.set_state(self.data, trajectory.poses[0], trajectory.twists[0])
+        stride = max(1, round(rate / EVENT_RATE))
+        self._records = Recorder(self.total, design, self.model, gains, stride)
+        self._done = 0
+        self._wall = 0.0
+        self._diverged: float | None = None
+        self._warnings: list[tuple[float, str]] = []
+        self._unstable: list[str] = []
+
+    @property
+    def total(self) -> int:
+        """Samples (control steps) of the whole simulation."""
+        return self._times.size
+
+    @property
+    def progress(self) -> float:
+        """Fraction of the samples simulated, in [0, 1]."""
+        return self._done / self.total
+
+    @property
+    def done(self) -> bool:
+        """True once every sample is simulated or the simulation diverged."""
+        return self._done == self.total or self._diverged is not None
+
+    def step(self, samples: int = DEFAULT_CHUNK) -> int:
+        """Simulate up to ``samples`` more samples; returns how many were simulated."""
+        if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 1:
+            raise ValueError(f"samples must be a positive integer, got {samples!r}")
+        if self.done:
+            return 0
+        start = time.perf_counter()
+        a = self._done
+        b = min(a + int(samples), self.total)
+        q_cmd, qd_cmd, pose_cmd = self._commanded(a, b)
+        self._records.ctrl[a:b] = self._controls(a, b, q_cmd, qd_cmd)
+        b = self._advance(a, b)
+        self._records.finish(a, b, q_cmd[: b - a], pose_cmd[: b - a])
+        self._done = b
+        self._wall += time.perf_counter() - start
+        return b - a
+
+    def run(self, chunk: int = DEFAULT_CHUNK, progress=None) -> SimulationResult:
+        """Simulate to the end in chunks of ``chunk`` samples and return :meth:`result`.
+
+        ``progress(fraction)`` is called after each chunk; returning False stops early.
+        """
+        while not self.done:
+            self.step(chunk)
+            if progress is not None and progress(self.progress) is False:
+                break
+        return self.result()
+
+    def result(self) -> SimulationResult:
+        """The series simulated so far (all of them once :attr:`done`)."""
+        n, rec = self._done, self._records
+        times = self._times[:n]
+        series = {
+            name: getattr(rec, field)[:n].copy()
+            for name, field in (
+                ("commanded", "commanded"),
+                ("poses", "poses"),
+                ("commanded_actuators", "commanded_actuators"),
+                ("actuators", "actuators"),
+                ("actuator_rates", "rates"),
+                ("efforts", "efforts"),
+                ("requested", "requested"),
+                ("position_error", "position_error"),
+                ("orientation_error", "orientation_error"),
+                ("constraint_gap", "gap"),
+            )
+        }
+        return SimulationResult(
+            times=times.copy(),
+            events=tuple(rec.events(times, self._diverged, self._unstable, self._warnings)),
+            controller=self.controller,
+            wall_time=self._wall,
+            complete=n == self.total and self._diverged is None,
+            **series,
+        )
+
+    def _commanded(self, a: int, b: int):
+        """Reference actuator positions and rates (SI) and poses at samples a..b-1."""
+        t, traj, ref = self._times[a:b], self.trajectory, self._reference
+        q, qd = _hermite(traj.times, ref.positions, ref.rates, t)
+        pose, _ = _hermite(traj.times, traj.poses, traj.pose_rates, t)
+        return q, qd, pose
+
+    def _controls(self, a: int, b: int, q_cmd, qd_cmd) -> np.ndarray:
+        """ctrl of samples a..b-1: effort = ctrl - Kp q - Kd qdot makes the control law."""
+        kp, kd = self._gains
+        position_noise, rate_noise = self._noise
+        ctrl = kp * (q_cmd - self._rng.normal(0.0, 1.0, q_cmd.shape) * position_noise)
+        ctrl += kd * (qd_cmd - self._rng.normal(0.0, 1.0, qd_cmd.shape) * rate_noise)
+        if self.controller != "pd":
+            half = 0.5 * (self._times[1] - self._times[0])
+            mid = np.minimum(self._times[a:b] + half, self._times[-1])
+            ctrl += _linear(self.trajectory.times, self._reference.efforts, mid)
+        return ctrl
+
+    def _advance(self, a: int, b: int) -> int:
+        """Roll MuJoCo through samples a..b-1, recording their sensors; returns the sample
+        after the last good one (b unless the simulation diverged)."""
+        model, data, rec = self.model.model, self.data, self._records
+        steps = min(b, self.total - 1) - a  # the last sample is recorded, not stepped
+        with _mujoco_warnings() as warnings:
+            if steps:
+                state = np.empty(mujoco.mj_stateSize(model, _FULL_STATE))
+                mujoco.mj_getState(model, data, state, _FULL_STATE)
+                controls = np.repeat(rec.ctrl[a : a + steps], self._substeps, axis=0)
+                states, sensors = rollout.rollout(
+                    model, data, state, controls[None], initial_warmstart=data.qacc_warmstart[None]
+                )
+                rec.sensors[a : a + steps] = sensors[0, :: self._substeps]
+                mujoco.mj_setState(model, data, states[0, -1], _FULL_STATE)
+            if a + steps < b:
+                data.ctrl[:] = rec.ctrl[a + steps]
+                mujoco.mj_forward(model, data)
+                rec.sensors[a + steps] = data.sensordata
+        rows = rec.sensors[a:b]
+        # Beyond mjMAXVAL MuJoCo counts a value as bad; a gap as wide as the platform means
+        # the mechanism has come apart.
+        bad = ~np.all(np.isfinite(rows) & (np.abs(rows) < 1e10), axis=1)
+        gaps = rows[:, rec.gap_columns].reshape(-1, 6, 3)
+        bad |= (
+            np.max(np.linalg.norm(gaps, axis=2), axis=1)
+            > self.model.scale * self.design.platform_outer
+        )
+        first = int(np.argmax(bad)) if bad.any() else b - a
+        unstable = [m for m in warnings if "unstable" in m]
+        self._warnings += [(float(self._times[a]), m) for m in warnings if m not in unstable]
+        if unstable:
+            # MuJoCo's warnings of an unstable simulation end with "Time = T.".
+            when = min(_warning_time(m, float(self._times[b - 1])) for m in unstable)
+            first = min(first, int(np.searchsorted(self._times[a:b], when - 1e-12)))
+        if first < b - a or unstable:
+            self._diverged = float(self._times[a + min(first, b - a - 1)])
+            self._unstable = unstable
+        return a + first
+
+
+def simulate(
+    design: Design, massprops: MassProperties, trajectory: Trajectory, **options
+) -> SimulationResult:
+    """Run a whole :class:`Simulation` (same arguments) and return its result."""
+    return Simulation(design, massprops, trajectory, **options).run()
+
+
+def _warning_time(message: str, default: float) -> float:
+    try:
+        return float(message.rsplit("Time = ", 1)[1].rstrip("."))
+    except (IndexError, ValueError):
+        return default
+
+
+@contextlib.contextmanager
+def _mujoco_warnings():
+    """Collect MuJoCo's warnings (which it prints otherwise) while the block runs."""
+    previous = mujoco.get_mju_user_warning()
+    caught: list[str] = []
+    mujoco.set_mju_user_warning(caught.append)
+    try:
+        yield caught
+    finally:
+        mujoco.set_mju_user_warning(previous)
+
+
+def _nonnegative(name: str, value) -> np.ndarray:
+    try:
+        arr = np.broadcast_to(np.asarray(value, dtype=float), (6,)).copy()
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be one number or six, got {value!r}") from None
+    if not np.all(np.isfinite(arr)) or np.any(arr < 0):
+        raise ValueError(f"{name} must be finite and >= 0, got {value!r}")
+    return arr
+
+
+def _positive(name: str, value) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.number)):
+        raise ValueError(f"{name} must be a number, got {value!r}")
+    if not (math.isfinite(value) and value > 0):
+        raise ValueError(f"{name} must be positive and finite, got {value!r}")
+    return float(value)
+
+
+def _control_times(trajectory: Trajectory, rate: float) -> np.ndarray:
+    if len(trajectory) < 2:
+        raise ValueError("trajectory must have at least 2 samples")
+    t0, t1 = float(trajectory.times[0]), float(trajectory.times[-1])
+    steps = max(1, round((t1 - t0) * rate))
+    if steps + 1 > MAX_STEPS:
+        raise ValueError(
+            f"the simulation would take {steps + 1} control steps ({t1 - t0:.6g} s at "
+            f"{rate:g} Hz); the most is {MAX_STEPS}: shorten the trajectory or lower the rate"
+        )
+    return np.linspace(t0, t1, steps + 1)
+
+
+def _check_reachable(design: Design, trajectory: Trajectory) -> None:
+    reach = reachability(design, trajectory.poses)
+    if not reach.ok.all():
+        i = int(np.flatnonzero(~reach.ok)[0])
+        raise ValueError(
+            f"the trajectory leaves the design's limits at t = {trajectory.times[i]:.6g} s: "
+            + "; ".join(reach.reasons(i))
+        )
+
+
+def _segments(t_ref: np.ndarray, t: np.ndarray):
+    j = np.clip(np.searchsorted(t_ref, t, side="right") - 1, 0, t_ref.size - 2)
+    width = t_ref[j + 1] - t_ref[j]
+    return j, ((t - t_ref[j]) / width)[:, None], width[:, None]
+
+
+def _hermite(t_ref, values, rates, t):
+    """Cubic Hermite interpolation of ``values`` (M, K) with their ``rates`` at times ``t``:
+    (values, rates) at t, each (len(t), K)."""
+    j, s, h = _segments(t_ref, t)
+    s2, s3 = s * s, s * s * s
+    p0, p1, m0, m1 = values[j], values[j + 1], rates[j] * h, rates[j + 1] * h
+    value = (2 * s3 - 3 * s2 + 1) * p0 + (s3 - 2 * s2 + s) * m0 + (3 * s2 - 2 * s3) * p1
+    value += (s3 - s2) * m1
+    rate = (6 * s2 - 6 * s) * (p0 - p1) + (3 * s2 - 4 * s + 1) * m0 + (3 * s2 - 2 * s) * m1
+    return value, rate / h
+
+
+def _linear(t_ref, values, t):
+    """Linear interpolation of ``values`` (M, K) at times ``t``: (len(t), K)."""
+    j, s, _ = _segments(t_ref, t)
+    return (1 - s) * values[j] + s * values[j + 1]
