@@ -12,6 +12,7 @@ anchor).
 
 from __future__ import annotations
 
+import functools
 import math
 import xml.etree.ElementTree as ET
 
@@ -111,16 +112,6 @@ class _Writer:
         ET.indent(root)
         return ET.tostring(root, encoding="unicode") + "\n"
 
-    def _mesh(self, name: str, mesh: trimesh.Trimesh, scale=1.0) -> str:
-        ET.SubElement(
-            self.assets,
-            "mesh",
-            name=name,
-            vertex=" ".join(f"{v:.9g}" for v in (np.asarray(mesh.vertices) * scale).ravel()),
-            face=" ".join(str(int(i)) for i in np.asarray(mesh.faces).ravel()),
-        )
-        return name
-
     def _geom(self, parent, mesh: str, color: str) -> None:
         # Geoms only draw: none collides, so parts touching by construction make no contacts.
         rgba = _numbers((*_COLORS[color], 1.0))
@@ -129,15 +120,10 @@ class _Writer:
         )
 
     def _fixed_parts(self, world) -> None:
-        d, s = self.design, self.scale
-        self._geom(world, self._mesh("base", meshes.base_plate(d), s), "base")
-        self._geom(world, self._mesh("ujoints", meshes.universal_joints(d), s), "joint")
-        size, closed = self.sizes, d.piston_range[0] * s
-        body = meshes.unit_rod()
-        for motor, kind in ((True, "motor"), (False, "piston")):
-            radius = size["housing"] * (0.8 if motor else 1.0)
-            self._mesh(f"{kind}_body", body, (radius, radius, 0.45 * closed))
-        self._mesh("ball", meshes.ball(), size["ball"])
+        for name, vertex, face in _mesh_assets(self.design, self.scale):
+            ET.SubElement(self.assets, "mesh", name=name, vertex=vertex, face=face)
+        self._geom(world, "base", "base")
+        self._geom(world, "ujoints", "joint")
 
     def _leg(self, world, v: int, joints: np.ndarray) -> None:
         data, mp, design = self.si.derived, self.massprops, self.design
@@ -202,9 +188,7 @@ class _Writer:
         ET.SubElement(body, "freejoint", name="platform")
         # Platform and payload as one rigid body, as hybridpm's dynamics combine them.
         _inertial(body, mp.moving)
-        self._geom(
-            body, self._mesh("plate", meshes.platform_plate(self.design), self.scale), "plate"
-        )
+        self._geom(body, "plate", "plate")
         for v in range(6):
             ET.SubElement(
                 body,
@@ -298,6 +282,32 @@ class _Writer:
                 reftype="site",
                 refname=f"leg{v}_anchor",
             )
+
+
+@functools.lru_cache(maxsize=16)
+def _mesh_assets(design: Design, scale: float) -> tuple[tuple[str, str, str], ...]:
+    """(name, vertex, face) of the mesh assets, the app's parts in metres (kept, since the
+    meshes take longer to make than the rest of the model)."""
+    size = {k: v * scale for k, v in meshes.sizes(design).items()}
+    closed = design.piston_range[0] * scale
+    body = meshes.unit_rod()
+    parts = [
+        ("base", meshes.base_plate(design), scale),
+        ("ujoints", meshes.universal_joints(design), scale),
+        ("plate", meshes.platform_plate(design), scale),
+        ("ball", meshes.ball(), size["ball"]),
+    ]
+    for motor, kind in ((True, "motor"), (False, "piston")):
+        radius = size["housing"] * (0.8 if motor else 1.0)
+        parts.append((f"{kind}_body", body, np.array([radius, radius, 0.45 * closed])))
+    return tuple(
+        (
+            name,
+            " ".join(f"{v:.9g}" for v in (np.asarray(mesh.vertices) * factor).ravel()),
+            " ".join(str(int(i)) for i in np.asarray(mesh.faces).ravel()),
+        )
+        for name, mesh, factor in parts
+    )
 
 
 def _leg_inertial(body, part: LegBody, offset: float) -> None:

@@ -23,7 +23,7 @@ from .inverse import DynamicsResult
 from .mjcf import MjcfModel
 from .mjcf_writer import ACTUATORS
 
-#: Inverse condition number below which a pose counts as near a singularity.
+#: Inverse condition number below which a pose counts as near a singularity by default.
 NEAR_SINGULAR = 1e-3
 #: A spherical-joint gap above this fraction of the outer platform radius is reported.
 GAP_TOLERANCE = 1e-4
@@ -152,11 +152,15 @@ class Recorder:
     """Preallocated series of one simulation of ``n`` samples, filled chunk by chunk.
 
     ``gains`` (kp, kd) are the actuators' built-in feedback (SI, (6,) each), from which
-    the requested efforts follow: ctrl - kp q - kd qdot.
+    the requested efforts follow: ctrl - kp q - kd qdot.  Poses whose inverse condition
+    number is below ``near_singular`` are reported as near a singularity.
     """
 
-    def __init__(self, n: int, design: Design, model: MjcfModel, gains, stride: int):
+    def __init__(
+        self, n: int, design: Design, model: MjcfModel, gains, stride: int, near_singular: float
+    ):
         self.design, self.scale, self.stride = design, model.scale, stride
+        self.near_singular = near_singular
         self.gains, self.limits = gains, model.effort_limits
         self.sensors = np.zeros((n, model.model.nsensordata))
         self.ctrl = np.zeros((n, model.model.nu))
@@ -263,7 +267,7 @@ class Recorder:
         # A check holds until the next one.
         ends = np.append(picked[1:] - 1, times.size - 1)
         out = []
-        for start, stop in mask_runs(inverse_condition < NEAR_SINGULAR):
+        for start, stop in mask_runs(inverse_condition < self.near_singular):
             worst = float(np.min(inverse_condition[start:stop]))
             out.append(
                 Event(

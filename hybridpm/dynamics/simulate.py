@@ -46,7 +46,7 @@ from .inverse import inverse_dynamics
 from .lagrange import mass_matrix
 from .massprops import MassProperties
 from .mjcf import DEFAULT_TIMESTEP, MjcfModel, build_model, model_massprops
-from .simresult import Recorder, SimulationResult
+from .simresult import NEAR_SINGULAR, Recorder, SimulationResult
 
 #: Controller names.
 CONTROLLERS = ("computed-torque", "pd", "feedforward")
@@ -91,6 +91,9 @@ class Simulation:
         Control rate (Hz).
     max_timestep : float
         Longest physics step (s); a control period is split into equal steps.
+    near_singular : float
+        Inverse condition number of a simulated pose below which it is reported as near a
+        singularity.
 
     Raises
     ------
@@ -115,6 +118,7 @@ class Simulation:
         seed: int | None = None,
         rate: float = DEFAULT_RATE,
         max_timestep: float = DEFAULT_TIMESTEP,
+        near_singular: float = NEAR_SINGULAR,
         length_unit=DEFAULT_LENGTH_UNIT,
     ):
         if controller not in CONTROLLERS:
@@ -157,7 +161,9 @@ class Simulation:
         self.data = mujoco.MjData(self.model.model)
         self.model.set_state(self.data, trajectory.poses[0], trajectory.twists[0])
         stride = max(1, round(rate / EVENT_RATE))
-        self._records = Recorder(self.total, design, self.model, gains, stride)
+        self._records = Recorder(
+            self.total, design, self.model, gains, stride, _positive("near_singular", near_singular)
+        )
         self._done = 0
         self._wall = 0.0
         self._diverged: float | None = None
