@@ -1,9 +1,9 @@
 """Closed-loop simulation of a trajectory on the design's MuJoCo model (:mod:`.mjcf`).
 
 The trajectory is the reference.  hybridpm's inverse dynamics are evaluated once at its
-samples, and a controller at ``rate`` Hz follows it, the reference interpolated between
-samples (cubic Hermite for positions with their rates, linear for the efforts).  With the
-actuator errors e = q_d - q and edot = qdot_d - qdot (q measured), the controllers are
+samples and interpolated between them (cubic Hermite for the actuator positions with their
+rates, a cubic spline for the efforts).  With the actuator errors e = q_d - q and
+edot = qdot_d - qdot (q measured), the controllers are
 
 - ``computed-torque``: tau = tau_ff + Kp e + Kd edot, the inverse dynamics of the
   model's own mass properties as feedforward plus a PD on the actuator errors;
@@ -13,19 +13,22 @@ actuator errors e = q_d - q and edot = qdot_d - qdot (q measured), the controlle
 
 Kp = kp diag(M0) and Kd = kd diag(M0), where M0 holds the inertia factors
 (:func:`~hybridpm.dynamics.lagrange.mass_matrix`) in the reset pose: kp (1/s^2) and kd (1/s)
-mean the same for motors and pistons (the defaults, 900 and 60, place each loop near a
-critically damped 30 rad/s).  The feedforward of a control step is the one at its midpoint,
-which makes up for holding it over the step.  The PD is MuJoCo's (each actuator's affine
-bias), so whole chunks run in MuJoCo's ``rollout``; the reference and the feedforward are
-updated at the control rate, the feedback at every physics step (the same at 1 kHz, one
-step per control period).  Efforts beyond the limits are clipped by the actuators'
-``forcerange`` and reported as saturation.  Sensor noise (seeded, Gaussian) on the measured
-actuator positions and rates enters the feedback through the reference.
+mean the same for motors and pistons (the defaults, 900 and 60, make each loop about a
+critically damped 30 rad/s).  The PD is MuJoCo's (each actuator's affine bias), so whole
+chunks run in MuJoCo's ``rollout`` without Python in the loop; the controller acts at every
+physics step, with the reference of the step's start and the feedforward of its midpoint
+(an effort is held over the step), and the series are recorded at ``rate`` Hz, a whole
+number of physics steps apart, none longer than ``max_timestep``.  Efforts beyond the
+limits are clipped by the actuators' ``forcerange`` and reported as saturation.  Sensor
+noise (seeded, Gaussian) on the measured actuator positions and rates enters the feedback
+through the reference.
 
 A :class:`Simulation` runs in chunks (:meth:`Simulation.step`), so a caller can show
 progress, play back what has run and stop; :meth:`Simulation.result` gives the series so
 far (:class:`~hybridpm.dynamics.simresult.SimulationResult`).  Kinematic series are in the
 design unit and radians, efforts in SI (N m, N); the platform pose is MuJoCo's body pose.
+MuJoCo's warnings are collected into the events instead of being printed (the warning
+handler is swapped while MuJoCo runs; it is process-wide).
 """
 
 from __future__ import annotations
@@ -37,6 +40,7 @@ import time
 import mujoco
 import numpy as np
 from mujoco import rollout
+from scipy.interpolate import CubicSpline
 
 from ..kinematics.inverse import reachability
 from ..kinematics.trajectory import Trajectory
@@ -88,9 +92,10 @@ class Simulation:
     seed : int, optional
         Seed of the noise.
     rate : float
-        Control rate (Hz).
+        Rate (Hz) of the recorded samples.
     max_timestep : float
-        Longest physics step (s); a control period is split into equal steps.
+        Longest physics step (s): the controller acts at every step, and a sample period
+        is split into equal steps.
     near_singular : float
         Inverse condition number of a simulated pose below which it is reported as near a
         singularity.
@@ -158,6 +163,7 @@ class Simulation:
         self.model.model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_AUTORESET
         self._gains = gains
         self._reference = inverse_dynamics(design, self.model.massprops, trajectory, scale)
+        self._feedforward = CubicSpline(trajectory.times, self._reference.efforts, axis=0)
         self.data = mujoco.MjData(self.model.model)
         self.model.set_state(self.data, trajectory.poses[0], trajectory.twists[0])
         stride = max(1, round(rate / EVENT_RATE))
@@ -194,8 +200,7 @@ class Simulation:
         start = time.perf_counter()
         a = self._done
         b = min(a + int(samples), self.total)
-        q_cmd, qd_cmd, pose_cmd = self._commanded(a, b)
-        self._records.ctrl[a:b] = self._controls(a, b, q_cmd, qd_cmd)
+        q_cmd, pose_cmd = self._commanded(a, b)
         b = self._advance(a, b)
         self._records.finish(a, b, q_cmd[: b - a], pose_cmd[: b - a])
         self._done = b
@@ -242,22 +247,26 @@ class Simulation:
         )
 
     def _commanded(self, a: int, b: int):
-        """Reference actuator positions and rates (SI) and poses at samples a..b-1."""
+        """Reference actuator positions (SI) and poses at samples a..b-1."""
         t, traj, ref = self._times[a:b], self.trajectory, self._reference
-        q, qd = _hermite(traj.times, ref.positions, ref.rates, t)
+        q, _ = _hermite(traj.times, ref.positions, ref.rates, t)
         pose, _ = _hermite(traj.times, traj.poses, traj.pose_rates, t)
-        return q, qd, pose
+        return q, pose
 
-    def _controls(self, a: int, b: int, q_cmd, qd_cmd) -> np.ndarray:
-        """ctrl of samples a..b-1: effort = ctrl - Kp q - Kd qdot makes the control law."""
+    def _controls(self, t: np.ndarray) -> np.ndarray:
+        """ctrl of the physics steps starting at times ``t``: with effort = ctrl - Kp q -
+        Kd qdot, the control law (the reference and the feedforward of every step)."""
         kp, kd = self._gains
+        traj, ref = self.trajectory, self._reference
+        q_cmd, qd_cmd = _hermite(traj.times, ref.positions, ref.rates, t)
         position_noise, rate_noise = self._noise
         ctrl = kp * (q_cmd - self._rng.normal(0.0, 1.0, q_cmd.shape) * position_noise)
         ctrl += kd * (qd_cmd - self._rng.normal(0.0, 1.0, qd_cmd.shape) * rate_noise)
         if self.controller != "pd":
-            half = 0.5 * (self._times[1] - self._times[0])
-            mid = np.minimum(self._times[a:b] + half, self._times[-1])
-            ctrl += _linear(self.trajectory.times, self._reference.efforts, mid)
+            # An effort is held over its step: the feedforward of the step's midpoint
+            # makes up for that.
+            mid = np.minimum(t + 0.5 * self.model.model.opt.timestep, traj.times[-1])
+            ctrl += self._feedforward(mid)
         return ctrl
 
     def _advance(self, a: int, b: int) -> int:
@@ -265,17 +274,24 @@ class Simulation:
         after the last good one (b unless the simulation diverged)."""
         model, data, rec = self.model.model, self.data, self._records
         steps = min(b, self.total - 1) - a  # the last sample is recorded, not stepped
+        substeps = self._substeps
         with _mujoco_warnings() as warnings:
             if steps:
                 state = np.empty(mujoco.mj_stateSize(model, _FULL_STATE))
                 mujoco.mj_getState(model, data, state, _FULL_STATE)
-                controls = np.repeat(rec.ctrl[a : a + steps], self._substeps, axis=0)
+                dt = model.opt.timestep
+                # Times from the start, so chunks of any size make the same steps.
+                first = a * substeps
+                steps_t = self._times[0] + dt * np.arange(first, first + steps * substeps)
+                controls = self._controls(steps_t)
+                rec.ctrl[a : a + steps] = controls[::substeps]
                 states, sensors = rollout.rollout(
                     model, data, state, controls[None], initial_warmstart=data.qacc_warmstart[None]
                 )
-                rec.sensors[a : a + steps] = sensors[0, :: self._substeps]
+                rec.sensors[a : a + steps] = sensors[0, ::substeps]
                 mujoco.mj_setState(model, data, states[0, -1], _FULL_STATE)
             if a + steps < b:
+                rec.ctrl[a + steps] = self._controls(self._times[a + steps :][:1])[0]
                 data.ctrl[:] = rec.ctrl[a + steps]
                 mujoco.mj_forward(model, data)
                 rec.sensors[a + steps] = data.sensordata
@@ -384,9 +400,3 @@ def _hermite(t_ref, values, rates, t):
     value += (s3 - s2) * m1
     rate = (6 * s2 - 6 * s) * (p0 - p1) + (3 * s2 - 4 * s + 1) * m0 + (3 * s2 - 2 * s) * m1
     return value, rate / h
-
-
-def _linear(t_ref, values, t):
-    """Linear interpolation of ``values`` (M, K) at times ``t``: (len(t), K)."""
-    j, s, _ = _segments(t_ref, t)
-    return (1 - s) * values[j] + s * values[j + 1]

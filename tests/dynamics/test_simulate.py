@@ -54,11 +54,12 @@ def test_feedforward_alone_tracks_a_smooth_motion_with_integration_error_only():
     traj, _ = parse_spec(QUINTIC, DEFAULT)
     coarse = simulate(DEFAULT, WORKED, traj, controller="feedforward")
     assert coarse.max_position_error < 0.3  # mm over a 1.5 s, 350 mm move
-    assert math.degrees(coarse.max_orientation_error) < 0.05
+    assert math.degrees(coarse.max_orientation_error) < 0.02
     # MuJoCo's Euler steps are first order: four times finer steps, about four times less
     # error, so what is left is integration, not a difference of the models.
     fine = simulate(DEFAULT, WORKED, traj, controller="feedforward", max_timestep=2.5e-4)
     assert fine.max_position_error < coarse.max_position_error / 3
+    assert fine.max_orientation_error < coarse.max_orientation_error / 3
 
 
 @pytest.mark.parametrize(
