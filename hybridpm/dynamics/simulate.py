@@ -43,7 +43,7 @@ from mujoco import rollout
 from scipy.interpolate import CubicSpline
 
 from ..kinematics.inverse import reachability
-from ..kinematics.trajectory import Trajectory
+from ..kinematics.trajectory import Trajectory, hermite
 from ..model.design import Design
 from ..model.units import DEFAULT_LENGTH_UNIT, length_scale
 from .inverse import inverse_dynamics
@@ -164,6 +164,11 @@ class Simulation:
         self._gains = gains
         self._reference = inverse_dynamics(design, self.model.massprops, trajectory, scale)
         self._feedforward = CubicSpline(trajectory.times, self._reference.efforts, axis=0)
+        # Actuator positions and poses with their rates, interpolated for the records.
+        self._recorded_reference = (
+            np.hstack([self._reference.positions, trajectory.poses]),
+            np.hstack([self._reference.rates, trajectory.pose_rates]),
+        )
         self.data = mujoco.MjData(self.model.model)
         self.model.set_state(self.data, trajectory.poses[0], trajectory.twists[0])
         stride = max(1, round(rate / EVENT_RATE))
@@ -248,17 +253,15 @@ class Simulation:
 
     def _commanded(self, a: int, b: int):
         """Reference actuator positions (SI) and poses at samples a..b-1."""
-        t, traj, ref = self._times[a:b], self.trajectory, self._reference
-        q, _ = _hermite(traj.times, ref.positions, ref.rates, t)
-        pose, _ = _hermite(traj.times, traj.poses, traj.pose_rates, t)
-        return q, pose
+        both, _ = hermite(self.trajectory.times, *self._recorded_reference, self._times[a:b])
+        return both[:, :6], both[:, 6:]
 
     def _controls(self, t: np.ndarray) -> np.ndarray:
         """ctrl of the physics steps starting at times ``t``: with effort = ctrl - Kp q -
         Kd qdot, the control law (the reference and the feedforward of every step)."""
         kp, kd = self._gains
         traj, ref = self.trajectory, self._reference
-        q_cmd, qd_cmd = _hermite(traj.times, ref.positions, ref.rates, t)
+        q_cmd, qd_cmd = hermite(traj.times, ref.positions, ref.rates, t)
         position_noise, rate_noise = self._noise
         ctrl = kp * (q_cmd - self._rng.normal(0.0, 1.0, q_cmd.shape) * position_noise)
         ctrl += kd * (qd_cmd - self._rng.normal(0.0, 1.0, qd_cmd.shape) * rate_noise)
@@ -382,21 +385,3 @@ def _check_reachable(design: Design, trajectory: Trajectory) -> None:
             f"the trajectory leaves the design's limits at t = {trajectory.times[i]:.6g} s: "
             + "; ".join(reach.reasons(i))
         )
-
-
-def _segments(t_ref: np.ndarray, t: np.ndarray):
-    j = np.clip(np.searchsorted(t_ref, t, side="right") - 1, 0, t_ref.size - 2)
-    width = t_ref[j + 1] - t_ref[j]
-    return j, ((t - t_ref[j]) / width)[:, None], width[:, None]
-
-
-def _hermite(t_ref, values, rates, t):
-    """Cubic Hermite interpolation of ``values`` (M, K) with their ``rates`` at times ``t``:
-    (values, rates) at t, each (len(t), K)."""
-    j, s, h = _segments(t_ref, t)
-    s2, s3 = s * s, s * s * s
-    p0, p1, m0, m1 = values[j], values[j + 1], rates[j] * h, rates[j + 1] * h
-    value = (2 * s3 - 3 * s2 + 1) * p0 + (s3 - 2 * s2 + s) * m0 + (3 * s2 - 2 * s3) * p1
-    value += (s3 - s2) * m1
-    rate = (6 * s2 - 6 * s) * (p0 - p1) + (3 * s2 - 4 * s + 1) * m0 + (3 * s2 - 2 * s) * m1
-    return value, rate / h

@@ -261,3 +261,34 @@ def from_samples(times, poses, samples: int | None = None) -> Trajectory:
     if samples is not None:
         t = _times(t[-1] - t[0], samples) + t[0]
     return Trajectory(t, spline(t), spline(t, 1), spline(t, 2))
+
+
+def hermite(times, values, rates, at) -> tuple[np.ndarray, np.ndarray]:
+    """Cubic Hermite interpolation of samples with their time derivatives.
+
+    Parameters
+    ----------
+    times : array (M,)
+        Strictly increasing sample times (s), M >= 2.
+    values, rates : arrays (M, K)
+        Samples and their derivatives (per second), e.g. poses and pose rates.
+    at : array (T,)
+        Times to interpolate at; outside ``times`` the end segments are extended.
+
+    Returns
+    -------
+    values, rates : arrays (T, K)
+        Exact for cubics; the error of smooth motions falls as the fourth power of the
+        sample spacing (the rates' as the third).
+    """
+    t_ref = np.asarray(times, dtype=float)
+    t = np.asarray(at, dtype=float)
+    j = np.clip(np.searchsorted(t_ref, t, side="right") - 1, 0, t_ref.size - 2)
+    h = (t_ref[j + 1] - t_ref[j])[:, None]
+    s = ((t - t_ref[j]) / h[:, 0])[:, None]
+    s2, s3 = s * s, s * s * s
+    p0, p1, m0, m1 = values[j], values[j + 1], rates[j] * h, rates[j + 1] * h
+    value = (2 * s3 - 3 * s2 + 1) * p0 + (s3 - 2 * s2 + s) * m0 + (3 * s2 - 2 * s3) * p1
+    value += (s3 - s2) * m1
+    rate = (6 * s2 - 6 * s) * (p0 - p1) + (3 * s2 - 4 * s + 1) * m0 + (3 * s2 - 2 * s) * m1
+    return value, rate / h

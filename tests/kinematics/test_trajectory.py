@@ -7,7 +7,15 @@ from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 from support import DEFAULT, random_poses
 
-from hybridpm.kinematics.trajectory import Trajectory, circle, from_samples, hold, quintic, sine
+from hybridpm.kinematics.trajectory import (
+    Trajectory,
+    circle,
+    from_samples,
+    hermite,
+    hold,
+    quintic,
+    sine,
+)
 from hybridpm.model.pose import rotation_matrix
 
 
@@ -173,3 +181,28 @@ def test_bad_input_is_rejected_with_a_clear_message():
         quintic(home, [0, 0, np.nan, 0, 0, 0], 1.0)
     with pytest.raises(ValueError, match="pose_rates must be finite with shape"):
         Trajectory([0.0, 1.0], np.zeros((2, 6)), np.zeros((3, 6)), np.zeros((2, 6)))
+
+
+def test_hermite_interpolation_is_exact_for_cubics_and_fourth_order_otherwise():
+    rng = np.random.default_rng(3)
+    coef = rng.normal(size=(4, 2))
+    times = np.sort(rng.uniform(0.0, 2.0, 9))
+    at = np.linspace(times[0], times[-1], 101)
+
+    def cubic(t):
+        return np.polyval(coef[:, 0], t), np.polyval(coef[:, 1], t)
+
+    def cubic_rate(t):
+        return np.polyval(np.polyder(coef[:, 0]), t), np.polyval(np.polyder(coef[:, 1]), t)
+
+    values, rates = hermite(
+        times, np.column_stack(cubic(times)), np.column_stack(cubic_rate(times)), at
+    )
+    np.testing.assert_allclose(values, np.column_stack(cubic(at)), atol=1e-12)
+    np.testing.assert_allclose(rates, np.column_stack(cubic_rate(at)), atol=1e-11)
+    errors = []
+    for n in (11, 21):
+        t = np.linspace(0.0, 2.0, n)
+        v, _ = hermite(t, np.sin(t)[:, None], np.cos(t)[:, None], at)
+        errors.append(np.abs(v[:, 0] - np.sin(at)).max())
+    assert errors[0] / errors[1] > 12  # halving the spacing: about 16 times smaller
