@@ -75,14 +75,7 @@ def register(sub) -> None:
         metavar=("GX", "GY", "GZ"),
         help="m/s^2 in the base frame",
     )
-    p.add_argument("--trajectory", required=True, metavar="SPEC", help="see below")
-    p.add_argument(
-        "--samples",
-        type=int,
-        default=None,
-        metavar="N",
-        help=f"samples of the motion (default {DEFAULT_SAMPLES}; for file: the recorded ones)",
-    )
+    add_trajectory_arguments(p)
     p.add_argument("--method", choices=("newton-euler", "lagrange"), default="newton-euler")
     p.add_argument("--max-torque", type=float, default=math.inf, metavar="NM")
     p.add_argument("--max-force", type=float, default=math.inf, metavar="N")
@@ -91,6 +84,26 @@ def register(sub) -> None:
     p.add_argument("--json", action="store_true")
     p.add_argument("--csv", metavar="FILE", help="write the time series to FILE")
     p.set_defaults(run=_run_dynamics)
+
+
+def add_trajectory_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--trajectory SPEC`` and ``--samples N`` (see :func:`trajectory_from`)."""
+    parser.add_argument("--trajectory", required=True, metavar="SPEC", help="see below")
+    parser.add_argument(
+        "--samples",
+        type=int,
+        default=None,
+        metavar="N",
+        help=f"samples of the motion (default {DEFAULT_SAMPLES}; for file: the recorded ones)",
+    )
+
+
+def trajectory_from(args: argparse.Namespace, design):
+    """The trajectory of ``--trajectory`` and ``--samples`` in ``--length-unit``, and
+    warnings about it (see :func:`parse_trajectory`)."""
+    if args.samples is not None and args.samples < 2:
+        raise UsageError(f"--samples must be at least 2, got {args.samples}")
+    return parse_trajectory(args.trajectory, design, args.samples, args.length_unit)
 
 
 def parse_trajectory(spec: str, design, samples: int | None = None, length_unit: str = "mm"):
@@ -108,11 +121,9 @@ def parse_trajectory(spec: str, design, samples: int | None = None, length_unit:
 
 def _run_dynamics(args) -> int:
 
-    if args.samples is not None and args.samples < 2:
-        raise UsageError(f"--samples must be at least 2, got {args.samples}")
     design = design_from(args)
     scale = length_scale(args.length_unit)
-    traj, notes = parse_trajectory(args.trajectory, design, args.samples, args.length_unit)
+    traj, notes = trajectory_from(args, design)
     mass = massprops_from(args, design)
     limits = ActuatorLimits(
         args.max_torque, args.max_force, args.max_motor_speed, args.max_piston_speed

@@ -12,7 +12,6 @@ import math
 
 import numpy as np
 
-from ..kinematics.trajectory_spec import DEFAULT_SAMPLES
 from ..model.legs import ACTUATOR_NAMES
 from ..model.units import (
     actuators_from_display,
@@ -28,7 +27,7 @@ from .common import (
     emit,
     massprops_from,
 )
-from .dynamics import SPEC_HELP, parse_trajectory
+from .dynamics import SPEC_HELP, add_trajectory_arguments, trajectory_from
 
 #: Platform mass (kg) when --mass is not given.
 DEFAULT_MASS = 100.0
@@ -88,14 +87,7 @@ def register(sub) -> None:
     )
     add_design_arguments(p)
     add_mass_arguments(p, DEFAULT_MASS)
-    p.add_argument("--trajectory", required=True, metavar="SPEC", help="see below")
-    p.add_argument(
-        "--samples",
-        type=int,
-        default=None,
-        metavar="N",
-        help=f"reference samples (default {DEFAULT_SAMPLES}; for file: the recorded ones)",
-    )
+    add_trajectory_arguments(p)
     p.add_argument(
         "--controller", choices=("computed-torque", "pd", "feedforward"), default="computed-torque"
     )
@@ -182,10 +174,8 @@ def _run_export(args) -> int:
 def _run_simulate(args) -> int:
     from ..dynamics.simulate import Simulation  # mujoco: slow
 
-    if args.samples is not None and args.samples < 2:
-        raise UsageError(f"--samples must be at least 2, got {args.samples}")
     design = design_from(args)
-    traj, notes = parse_trajectory(args.trajectory, design, args.samples, args.length_unit)
+    traj, notes = trajectory_from(args, design)
     sim = Simulation(
         design,
         massprops_from(args, design),

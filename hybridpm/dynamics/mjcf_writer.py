@@ -88,6 +88,8 @@ class _Writer:
             gravity=_numbers(self.massprops.gravity),
             integrator="Euler",
         )
+        visual = ET.SubElement(root, "visual")
+        ET.SubElement(visual, "global", offwidth="1280", offheight="960")  # offscreen renders
         # The viewer frames the model and scales its markers by the statistic.
         ET.SubElement(
             root,

@@ -1,6 +1,6 @@
 """What a simulation (:mod:`.simulate`) records: its time series and its events.
 
-:class:`Recorder` keeps the sensor rows MuJoCo gives at every control step and turns them,
+:class:`Recorder` takes the sensor rows MuJoCo gives at every recorded step and turns them,
 chunk by chunk, into the series of a :class:`SimulationResult`: the platform pose from the
 body's frame sensors, the actuators, the efforts, the tracking errors against the commanded
 pose and the widest spherical-joint gap.  Singularities and limits are checked on the
@@ -149,7 +149,8 @@ class SimulationResult:
 
 
 class Recorder:
-    """Preallocated series of one simulation of ``n`` samples, filled chunk by chunk.
+    """Preallocated series of one simulation of ``n`` samples, filled chunk by chunk from
+    MuJoCo's sensor rows (kept only for their chunk).
 
     ``gains`` (kp, kd) are the actuators' built-in feedback (SI, (6,) each), from which
     the requested efforts follow: ctrl - kp q - kd qdot.  Poses whose inverse condition
@@ -162,7 +163,6 @@ class Recorder:
         self.design, self.scale, self.stride = design, model.scale, stride
         self.near_singular = near_singular
         self.gains, self.limits = gains, model.effort_limits
-        self.sensors = np.zeros((n, model.model.nsensordata))
         self.ctrl = np.zeros((n, model.model.nu))
         for name in ("commanded", "poses", "commanded_actuators", "actuators", "rates"):
             setattr(self, name, np.zeros((n, 6)))
@@ -184,12 +184,14 @@ class Recorder:
         self.gap_columns = self._slices["gaps"]
         self._checks: list[tuple[np.ndarray, np.ndarray, dict]] = []
 
-    def finish(self, a: int, b: int, q_cmd: np.ndarray, pose_cmd: np.ndarray) -> None:
-        """Derive the series of samples a..b-1 from their sensor rows and the commanded
+    def finish(
+        self, a: int, b: int, rows: np.ndarray, q_cmd: np.ndarray, pose_cmd: np.ndarray
+    ) -> None:
+        """Derive the series of samples a..b-1 from their sensor ``rows`` and the commanded
         actuators (SI) and poses."""
         if b <= a:
             return
-        s, rows, sl = slice(a, b), self.sensors[a:b], self._slices
+        s, sl = slice(a, b), self._slices
         q, qd = rows[:, sl["pos"]], rows[:, sl["vel"]]
         self.actuators[s], self.rates[s] = q * self._to_unit, qd * self._to_unit
         self.efforts[s] = rows[:, sl["force"]]
@@ -240,7 +242,8 @@ class Recorder:
                         float(times[start]),
                         float(times[stop - 1]),
                         f"a spherical joint opens by up to {peak:.3g} (design unit; "
-                        f"tolerance {tol:.3g})",
+                        f"tolerance {tol:.3g}) from t = {times[start]:.6g} s to "
+                        f"{times[stop - 1]:.6g} s",
                     )
                 )
         if diverged is not None:
@@ -275,7 +278,8 @@ class Recorder:
                     "platform",
                     float(times[picked[start]]),
                     float(times[ends[stop - 1]]),
-                    f"near a singularity (inverse condition number down to {worst:.3g})",
+                    f"near a singularity from t = {times[picked[start]]:.6g} s to "
+                    f"{times[ends[stop - 1]]:.6g} s (inverse condition number down to {worst:.3g})",
                 )
             )
         for name in sorted({name for c in self._checks for name in c[2]}):
@@ -289,7 +293,8 @@ class Recorder:
                         name,
                         float(times[picked[start]]),
                         float(times[ends[stop - 1]]),
-                        f"{name} outside its limits",
+                        f"{name} outside its limits from t = {times[picked[start]]:.6g} s to "
+                        f"{times[ends[stop - 1]]:.6g} s",
                     )
                 )
         return out

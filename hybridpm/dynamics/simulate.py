@@ -206,8 +206,8 @@ class Simulation:
         a = self._done
         b = min(a + int(samples), self.total)
         q_cmd, pose_cmd = self._commanded(a, b)
-        b = self._advance(a, b)
-        self._records.finish(a, b, q_cmd[: b - a], pose_cmd[: b - a])
+        b, rows = self._advance(a, b)
+        self._records.finish(a, b, rows[: b - a], q_cmd[: b - a], pose_cmd[: b - a])
         self._done = b
         self._wall += time.perf_counter() - start
         return b - a
@@ -272,12 +272,13 @@ class Simulation:
             ctrl += self._feedforward(mid)
         return ctrl
 
-    def _advance(self, a: int, b: int) -> int:
-        """Roll MuJoCo through samples a..b-1, recording their sensors; returns the sample
-        after the last good one (b unless the simulation diverged)."""
+    def _advance(self, a: int, b: int) -> tuple[int, np.ndarray]:
+        """Roll MuJoCo through samples a..b-1; returns the sample after the last good one
+        (b unless the simulation diverged) and the sensor rows of samples a..b-1."""
         model, data, rec = self.model.model, self.data, self._records
         steps = min(b, self.total - 1) - a  # the last sample is recorded, not stepped
         substeps = self._substeps
+        rows = np.empty((b - a, model.nsensordata))
         with _mujoco_warnings() as warnings:
             if steps:
                 state = np.empty(mujoco.mj_stateSize(model, _FULL_STATE))
@@ -285,39 +286,41 @@ class Simulation:
                 dt = model.opt.timestep
                 # Times from the start, so chunks of any size make the same steps.
                 first = a * substeps
-                steps_t = self._times[0] + dt * np.arange(first, first + steps * substeps)
-                controls = self._controls(steps_t)
+                starts = self._times[0] + dt * np.arange(first, first + steps * substeps)
+                controls = self._controls(starts)
                 rec.ctrl[a : a + steps] = controls[::substeps]
                 states, sensors = rollout.rollout(
                     model, data, state, controls[None], initial_warmstart=data.qacc_warmstart[None]
                 )
-                rec.sensors[a : a + steps] = sensors[0, ::substeps]
+                rows[:steps] = sensors[0, ::substeps]
                 mujoco.mj_setState(model, data, states[0, -1], _FULL_STATE)
-            if a + steps < b:
+            if steps < b - a:
                 rec.ctrl[a + steps] = self._controls(self._times[a + steps :][:1])[0]
                 data.ctrl[:] = rec.ctrl[a + steps]
                 mujoco.mj_forward(model, data)
-                rec.sensors[a + steps] = data.sensordata
-        rows = rec.sensors[a:b]
+                rows[steps] = data.sensordata
+        return a + self._good(a, rows, warnings), rows
+
+    def _good(self, a: int, rows: np.ndarray, warnings: list[str]) -> int:
+        """How many of the samples from a on (sensor ``rows``) precede a divergence; notes
+        the divergence and MuJoCo's other warnings."""
+        n = rows.shape[0]
         # Beyond mjMAXVAL MuJoCo counts a value as bad; a gap as wide as the platform means
         # the mechanism has come apart.
         bad = ~np.all(np.isfinite(rows) & (np.abs(rows) < 1e10), axis=1)
-        gaps = rows[:, rec.gap_columns].reshape(-1, 6, 3)
-        bad |= (
-            np.max(np.linalg.norm(gaps, axis=2), axis=1)
-            > self.model.scale * self.design.platform_outer
-        )
-        first = int(np.argmax(bad)) if bad.any() else b - a
+        gaps = np.linalg.norm(rows[:, self._records.gap_columns].reshape(-1, 6, 3), axis=2)
+        bad |= np.max(gaps, axis=1) > self.model.scale * self.design.platform_outer
+        good = int(np.argmax(bad)) if bad.any() else n
         unstable = [m for m in warnings if "unstable" in m]
         self._warnings += [(float(self._times[a]), m) for m in warnings if m not in unstable]
         if unstable:
             # MuJoCo's warnings of an unstable simulation end with "Time = T.".
-            when = min(_warning_time(m, float(self._times[b - 1])) for m in unstable)
-            first = min(first, int(np.searchsorted(self._times[a:b], when - 1e-12)))
-        if first < b - a or unstable:
-            self._diverged = float(self._times[a + min(first, b - a - 1)])
+            when = min(_warning_time(m, float(self._times[a + n - 1])) for m in unstable)
+            good = min(good, int(np.searchsorted(self._times[a : a + n], when - 1e-12)))
+        if good < n or unstable:
+            self._diverged = float(self._times[a + min(good, n - 1)])
             self._unstable = unstable
-        return a + first
+        return good
 
 
 def simulate(
