@@ -51,12 +51,13 @@ Controllers (e, edot: actuator errors; M0: inertia factors at the reset pose):
   pd                diag(M0) (kp e + kd edot) alone
   feedforward       inverse dynamics alone (open loop)
 kp in 1/s^2 and kd in 1/s (one value or six); the defaults 900 and 60 make each loop a
-critically damped 30 rad/s.  Exit code 1 when an actuator saturated or the simulation
-diverged, 2 on bad input.
+critically damped 30 rad/s.  The motors need about 395 N m for the example below, so 380 N m
+saturates them.  Exit code 1 when an actuator saturated or the simulation diverged, 2 on
+bad input.
 
 example:
   hybridpm simulate --inner-radius 1000 --outer-radius 1500 --stroke 2000 \\
-      --trajectory circle:200:2 --max-torque 400 --json
+      --trajectory circle:200:2 --max-torque 380
 
 """
     + SPEC_HELP
@@ -94,7 +95,14 @@ def register(sub) -> None:
     p.add_argument("--kp", type=float, nargs="+", metavar="KP", help="1/s^2 (default 900)")
     p.add_argument("--kd", type=float, nargs="+", metavar="KD", help="1/s (default 60)")
     _add_limits(p)
-    p.add_argument("--rate", type=float, default=1000.0, metavar="HZ", help="control rate")
+    p.add_argument(
+        "--rate",
+        type=float,
+        default=1000.0,
+        metavar="HZ",
+        help="rate of the recorded samples (default 1000); the controller acts at every "
+        "physics step, at most 1 ms long",
+    )
     p.add_argument(
         "--noise",
         type=float,
@@ -210,8 +218,8 @@ def _run_simulate(args) -> int:
         "warnings": notes,
     }
     lines = [
-        f"{args.controller}: {result.duration:.6g} s simulated in {len(result)} steps of "
-        f"{1e3 / args.rate:.4g} ms, {result.realtime_factor:.3g} x real time",
+        f"{args.controller}: {result.duration:.6g} s simulated, {len(result)} samples "
+        f"{1e3 / args.rate:.4g} ms apart, {result.realtime_factor:.3g} x real time",
         f"max position error {payload['max_position_error_mm']:.4g} mm, max orientation error "
         f"{payload['max_orientation_error_deg']:.4g} deg, widest spherical-joint gap "
         f"{payload['max_constraint_gap_mm']:.3g} mm",

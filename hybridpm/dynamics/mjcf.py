@@ -28,8 +28,11 @@ The thesis's point masses of the piston rods (``rod_mass``: kinetic energy m Ldo
 weight along the leg) have no rigid-body equivalent and are refused.
 
 Geoms are the app's meshes (:mod:`hybridpm.model.meshes`), for drawing only: no geom
-collides.  The spherical joints' cone limit is not a MuJoCo joint limit (they are
-equalities); :mod:`hybridpm.dynamics.simulate` watches it with the other limits.
+collides, so parts that touch by construction make no contacts; the rods are drawn as
+tendons that stretch with their legs.  The spherical joints' cone limit is not a MuJoCo
+joint limit (they are equalities); :mod:`hybridpm.dynamics.simulate` watches it with the
+other limits.  Sensors give the actuator positions, speeds and efforts, the platform's
+frame and every spherical joint's gap (names in :mod:`.mjcf_writer`).
 """
 
 from __future__ import annotations

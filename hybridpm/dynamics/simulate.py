@@ -263,8 +263,10 @@ class Simulation:
         traj, ref = self.trajectory, self._reference
         q_cmd, qd_cmd = hermite(traj.times, ref.positions, ref.rates, t)
         position_noise, rate_noise = self._noise
-        ctrl = kp * (q_cmd - self._rng.normal(0.0, 1.0, q_cmd.shape) * position_noise)
-        ctrl += kd * (qd_cmd - self._rng.normal(0.0, 1.0, qd_cmd.shape) * rate_noise)
+        if np.any(position_noise) or np.any(rate_noise):
+            q_cmd = q_cmd - self._rng.normal(0.0, 1.0, q_cmd.shape) * position_noise
+            qd_cmd = qd_cmd - self._rng.normal(0.0, 1.0, qd_cmd.shape) * rate_noise
+        ctrl = kp * q_cmd + kd * qd_cmd
         if self.controller != "pd":
             # An effort is held over its step: the feedforward of the step's midpoint
             # makes up for that.
