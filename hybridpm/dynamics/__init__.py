@@ -6,6 +6,9 @@
 - :mod:`.newton_euler`, :mod:`.lagrange`: the two formulations of the inverse dynamics.
 - :mod:`.inverse`: :func:`inverse_dynamics` along a trajectory, kinetic energy.
 - :mod:`.actuator_limits`: efforts and speeds against actuator ratings.
+- :mod:`.mjcf`, :mod:`.simulate` (with :mod:`.mjcf_writer`, :mod:`.simresult`): the design's
+  MuJoCo model and closed-loop simulation; import them directly, since they load MuJoCo,
+  which takes most of a second.
 """
 
 from .inverse import METHODS, DynamicsResult, inverse_dynamics, kinetic_energy
