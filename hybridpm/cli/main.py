@@ -9,7 +9,17 @@ from __future__ import annotations
 import argparse
 import sys
 
-from . import calibration, dynamics, kinematics, motion, serve, synthesis, tolerance, workspace
+from . import (
+    calibration,
+    dynamics,
+    kinematics,
+    motion,
+    serve,
+    simulate,
+    synthesis,
+    tolerance,
+    workspace,
+)
 from .common import Parser, UsageError
 
 REGISTRARS = [
@@ -21,6 +31,7 @@ REGISTRARS = [
     calibration.register,
     motion.register,
     tolerance.register,
+    simulate.register,
 ]
 
 
