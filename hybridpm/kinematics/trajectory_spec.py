@@ -151,4 +151,4 @@ def _csv(path: str, samples: int | None, length_unit) -> tr.Trajectory:
     except OSError as exc:
         raise ValueError(f"cannot read {path}: {exc.strerror or exc}") from None
     except ValueError as exc:
-        raise ValueError(str(exc) if str(exc).startswith(path) else f"{path}: {exc}") from None
+        raise ValueError(str(exc) if path in str(exc) else f"{path}: {exc}") from None
