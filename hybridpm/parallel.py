@@ -2,7 +2,9 @@
 
 numpy releases the GIL inside its array loops, so threads over cache-sized chunks use every
 core without the copies of a process pool.  BLAS is held to one thread meanwhile: its own
-threads would otherwise spin on the cores the chunks need.
+threads would otherwise spin on the cores the chunks need.  A process that shares the
+machine with other workers (a worker of :mod:`hybridpm.engine`) caps the threads with
+:func:`set_max_threads`.
 """
 
 from __future__ import annotations
@@ -15,6 +17,23 @@ from threadpoolctl import ThreadpoolController
 
 _POOL: ThreadPoolExecutor | None = None
 _BLAS: ThreadpoolController | None = None
+_MAX_THREADS: int | None = None
+
+
+def set_max_threads(count: int | None) -> None:
+    """Use at most ``count`` threads for the chunks from now on (None: one per core)."""
+    global _MAX_THREADS, _POOL
+    if count is not None and (isinstance(count, bool) or not isinstance(count, int) or count < 1):
+        raise ValueError(f"count must be an integer >= 1 or None, got {count!r}")
+    if count != _MAX_THREADS and _POOL is not None:
+        _POOL.shutdown(wait=False)
+        _POOL = None
+    _MAX_THREADS = count
+
+
+def _threads() -> int:
+    cores = os.cpu_count() or 1
+    return cores if _MAX_THREADS is None else min(cores, _MAX_THREADS)
 
 
 def _forget_pool() -> None:
@@ -29,7 +48,7 @@ os.register_at_fork(after_in_child=_forget_pool)
 def _pool() -> ThreadPoolExecutor:
     global _POOL
     if _POOL is None:
-        _POOL = ThreadPoolExecutor(max_workers=os.cpu_count() or 1, thread_name_prefix="hybridpm")
+        _POOL = ThreadPoolExecutor(max_workers=_threads(), thread_name_prefix="hybridpm")
     return _POOL
 
 
@@ -40,7 +59,7 @@ def for_chunks(work: Callable[[slice], None], n: int, chunk: int) -> None:
     write only into its own slice of its outputs.
     """
     slices = [slice(start, min(start + chunk, n)) for start in range(0, n, chunk)]
-    if len(slices) <= 1 or (os.cpu_count() or 1) == 1:
+    if len(slices) <= 1 or _threads() == 1:
         for s in slices:
             work(s)
         return

@@ -11,30 +11,22 @@ import numpy as np
 from ..dynamics.actuator_limits import ActuatorLimits, check_actuators
 from ..dynamics.inverse import inverse_dynamics
 from ..dynamics.massprops import MassProperties
-from ..io.ikd import read_ikd
-from ..kinematics import trajectory as tr
 from ..kinematics.inverse import reachability
 from ..kinematics.jacobian import conditioning
+from ..kinematics.spec import DEFAULT_SAMPLES, SPEC_SYNTAX, parse_spec
 from ..model.legs import ACTUATOR_NAMES
 from ..model.units import length_scale
 from .common import UsageError, add_design_arguments, design_from, emit
 
-SPEC_HELP = """\
+SPEC_HELP = f"""\
 trajectory SPEC (lengths in the design unit, angles in degrees, times in s; every motion
-but quintic and file is about the reset pose (0, 0, stroke, 0, 0, 0)):
-  rest:T                         at rest for T s
-  quintic:X,Y,Z,R,P,W:T          rest to rest from the reset pose to pose X..W in T s
-  quintic:X,Y,Z,R,P,W:X,Y,Z,R,P,W:T
-                                 rest to rest between two poses
-  circle:RADIUS:PERIOD[:TURNS]   horizontal circle of the platform origin, TURNS (default 1)
-  sine:COORD:AMPL:FREQ:T         COORD (x y z roll pitch yaw) + AMPL sin(2 pi FREQ t), T s
-  file:PATH                      a recorded .ikd file (time and pose columns)
+but quintic and file is about the home pose, the reset pose (0, 0, stroke, 0, 0, 0)):
+{SPEC_SYNTAX}
 
 Efforts are motor torques (N m) and piston forces (N), positive towards increasing motor
 angle and piston length; speeds are rad/s and m/s.  Exit code 1 when a --max-* limit is
 exceeded, 2 on bad input."""
 
-_DEFAULT_SAMPLES = 501
 #: Inverse condition number of the homogeneous Jacobian below which the output warns.
 _NEAR_SINGULAR = 1e-3
 
@@ -100,7 +92,7 @@ def register(sub) -> None:
         type=int,
         default=None,
         metavar="N",
-        help=f"samples of the motion (default {_DEFAULT_SAMPLES}; for file: the recorded ones)",
+        help=f"samples of the motion (default {DEFAULT_SAMPLES}; for file: the recorded ones)",
     )
     p.add_argument("--method", choices=("newton-euler", "lagrange"), default="newton-euler")
     p.add_argument("--max-torque", type=float, default=math.inf, metavar="NM")
@@ -112,103 +104,31 @@ def register(sub) -> None:
     p.set_defaults(run=_run_dynamics)
 
 
-def _number(text: str, what: str, spec: str) -> float:
-
-    try:
-        value = float(text)
-    except ValueError:
-        raise UsageError(
-            f"bad --trajectory {spec!r}: {what} must be a number, got {text!r}"
-        ) from None
-    if not math.isfinite(value):
-        raise UsageError(f"bad --trajectory {spec!r}: {what} must be finite")
-    return value
-
-
-def _spec_pose(text: str, spec: str) -> np.ndarray:
-
-    parts = text.split(",")
-    if len(parts) != 6:
-        raise UsageError(
-            f"bad --trajectory {spec!r}: a pose needs 6 comma-separated numbers X,Y,Z,ROLL,PITCH,YAW, got {text!r}"
-        )
-    pose = np.array([_number(v, "a pose value", spec) for v in parts])
-    pose[3:] = np.radians(pose[3:])
-    return pose
-
-
 def parse_trajectory(spec: str, design, samples: int | None = None, length_unit: str = "mm"):
     """The trajectory named by a SPEC string (see ``SPEC_HELP``) and warnings about it.
 
-    Returns (:class:`~hybridpm.trajectory.Trajectory`, list of str).  Lengths of the spec are
-    in ``length_unit``, like the design; a recorded file is converted from its millimetres.
+    Returns (:class:`~hybridpm.kinematics.trajectory.Trajectory`, list of str).  Lengths
+    of the spec are in ``length_unit``, like the design; a recorded file is converted from
+    its millimetres.  The reset pose of ``design`` is the home pose.
     """
-
-    kind, _, rest = spec.partition(":")
-    if kind == "file":
-        if not rest:
-            raise UsageError(f"bad --trajectory {spec!r}: file needs a PATH")
-        return _recorded(rest, design, samples, length_unit)
-    fields = rest.split(":") if rest else []
-    shapes = {"rest": (1,), "quintic": (2, 3), "circle": (2, 3), "sine": (4,)}
-    if kind not in shapes:
-        raise UsageError(
-            f"bad --trajectory {spec!r}: unknown kind {kind!r}; use rest, quintic, circle, sine or file"
-        )
-    if len(fields) not in shapes[kind]:
-        counts = " or ".join(str(c) for c in shapes[kind])
-        raise UsageError(
-            f"bad --trajectory {spec!r}: {kind} takes {counts} ':'-separated fields, got {len(fields)}"
-        )
-    n = _DEFAULT_SAMPLES if samples is None else samples
-    try:
-        return _generated(kind, fields, spec, design.reset_pose, n), []
-    except ValueError as exc:
-        raise UsageError(f"bad --trajectory {spec!r}: {exc}") from None
-
-
-def _generated(kind: str, fields: list[str], spec: str, home: np.ndarray, n: int):
-    if kind == "rest":
-        return tr.hold(home, _number(fields[0], "T", spec), n)
-    if kind == "quintic":
-        poses = [_spec_pose(f, spec) for f in fields[:-1]]
-        start, goal = (home, poses[0]) if len(poses) == 1 else poses
-        return tr.quintic(start, goal, _number(fields[-1], "T", spec), n)
-    if kind == "circle":
-        turns = _number(fields[2], "TURNS", spec) if len(fields) == 3 else 1.0
-        radius, period = _number(fields[0], "RADIUS", spec), _number(fields[1], "PERIOD", spec)
-        return tr.circle(home, radius, period, n, turns)
-    amplitude = _number(fields[1], "AMPL", spec)
-    if fields[0] in tr.COORDINATES[3:]:
-        amplitude = math.radians(amplitude)
-    frequency, duration = _number(fields[2], "FREQ", spec), _number(fields[3], "T", spec)
-    return tr.sine(home, fields[0], amplitude, frequency, duration, n)
-
-
-def _recorded(path: str, design, samples: int | None, length_unit: str):
-    """A trajectory through the poses of an ``.ikd`` file (which holds millimetres)."""
-
-    try:
-        record = read_ikd(path)
-    except OSError as exc:
-        raise UsageError(f"cannot read {path}: {exc.strerror or exc}") from None
-    except ValueError as exc:
-        raise UsageError(f"{path}: {exc}") from None
     to_unit = length_scale("mm") / length_scale(length_unit)
-    poses = record.poses
-    poses[:, :3] *= to_unit
-    notes = []
-    given = np.array([design.inner_radius, design.outer_radius, design.stroke])
-    recorded = np.array([record.inner_radius, record.outer_radius, record.stroke]) * to_unit
-    if not np.allclose(given, recorded, rtol=1e-9):
-        notes.append(
-            f"warning: {path} was recorded with radii {record.inner_radius:g}, "
-            f"{record.outer_radius:g} mm and stroke {record.stroke:g} mm, not the ones given"
-        )
     try:
-        return tr.from_samples(record.times, poses, samples), notes
+        traj, record = parse_spec(
+            spec, design.reset_pose, samples, name="--trajectory", to_unit=to_unit
+        )
     except ValueError as exc:
-        raise UsageError(f"{path}: {exc}") from None
+        raise UsageError(str(exc)) from None
+    notes = []
+    if record is not None:
+        given = np.array([design.inner_radius, design.outer_radius, design.stroke])
+        recorded = np.array([record.inner_radius, record.outer_radius, record.stroke]) * to_unit
+        if not np.allclose(given, recorded, rtol=1e-9):
+            notes.append(
+                f"warning: {spec.partition(':')[2]} was recorded with radii "
+                f"{record.inner_radius:g}, {record.outer_radius:g} mm and stroke "
+                f"{record.stroke:g} mm, not the ones given"
+            )
+    return traj, notes
 
 
 def _run_dynamics(args) -> int:

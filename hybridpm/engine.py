@@ -1,0 +1,225 @@
+"""The distributed engine: a function mapped over batches on a ``dask.distributed`` cluster.
+
+One interface, three places to run (:class:`Engine`):
+
+- ``Engine(workers=1)``: serially in this process, no cluster (the reference run);
+- ``Engine()`` or ``Engine(workers=N)``: a ``LocalCluster`` started from this process with
+  N worker processes (default: one per core), one thread each, no dashboard, quiet logs;
+- ``Engine(scheduler="tcp://HOST:PORT")``: an existing cluster, a ``dask scheduler`` and
+  ``dask worker`` processes on any machines whose Python imports the same hybridpm.
+
+Results come back in the order of the batches, whatever order the workers finish them in,
+so a function that gives the same answer for the same batch gives the same results on
+every engine.  :meth:`Engine.map` reports progress (batches done of total) and stops when a
+cancellation token is set, so a long-running server can run it in a background thread and
+cancel it from another.
+
+Worker processes are *spawned*: they import the module of the mapped function afresh.  A
+script that starts an engine other than the serial one must therefore keep its top-level
+work under ``if __name__ == "__main__":`` (otherwise every worker would run the script
+again; dask then reports "Nanny failed to start"), and the mapped function must live in an
+importable module, not in ``__main__`` or a notebook cell.  Inside a worker the chunk
+threads of :mod:`hybridpm.parallel` are capped at one, since the workers already fill the
+cores.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import queue
+from collections.abc import Callable, Sequence
+from typing import Any, Protocol
+
+from .parallel import set_max_threads
+
+#: Most worker processes of a local cluster.
+MAX_LOCAL_WORKERS = 256
+#: Seconds between two looks at the cancellation token while batches run.
+POLL_SECONDS = 0.05
+
+
+class Cancelled(Exception):
+    """The work was cancelled before every batch was done."""
+
+
+class CancelToken(Protocol):
+    """Anything with ``is_set()``, e.g. a :class:`threading.Event`."""
+
+    def is_set(self) -> bool: ...
+
+
+#: A progress callback: called with (batches done, batches in all).
+Progress = Callable[[int, int], None]
+
+
+def _run_in_worker(fn: Callable, batch: Any, *shared: Any) -> Any:
+    set_max_threads(1)
+    return fn(batch, *shared)
+
+
+def _workers_arg(workers) -> int:
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
+    if workers > MAX_LOCAL_WORKERS:
+        raise ValueError(f"workers must be at most {MAX_LOCAL_WORKERS}, got {workers}")
+    return workers
+
+
+class Engine:
+    """Where batches are computed: this process, a local cluster or an existing one.
+
+    Parameters
+    ----------
+    workers : int, optional
+        1 runs serially in this process; N > 1 starts a local cluster of N single-threaded
+        worker processes; default (None): one per core (serial on a one-core machine).
+    scheduler : str, optional
+        Address of an existing scheduler (``tcp://host:port``) to connect to instead;
+        not together with ``workers``.
+    timeout : float
+        Seconds to wait for the cluster to start or the scheduler to answer.
+
+    Use it as a context manager, or call :meth:`close`: a local cluster stops with it,
+    an external one is only disconnected.
+    """
+
+    def __init__(
+        self, workers: int | None = None, scheduler: str | None = None, *, timeout: float = 30.0
+    ):
+        if scheduler is not None and workers is not None:
+            raise ValueError("give either scheduler or workers, not both")
+        self._client = self._cluster = None
+        self.address: str | None = None
+        if scheduler is None:
+            count = (os.cpu_count() or 1) if workers is None else _workers_arg(workers)
+            if count == 1:
+                return
+        # dask.distributed takes about 1.5 s to import: only engines that use it pay that.
+        from distributed import Client, LocalCluster
+
+        if scheduler is None:
+            self._cluster = LocalCluster(
+                n_workers=count,
+                threads_per_worker=1,
+                processes=True,
+                dashboard_address=None,
+                silence_logs=logging.ERROR,
+            )
+            scheduler = self._cluster.scheduler_address
+        if not isinstance(scheduler, str) or not scheduler:
+            raise ValueError(
+                f"scheduler must be an address such as tcp://host:8786, got {scheduler!r}"
+            )
+        try:
+            self._client = Client(scheduler, timeout=timeout, set_as_default=False)
+        except (OSError, TimeoutError) as exc:
+            self.close()
+            raise ValueError(f"cannot connect to the scheduler {scheduler}: {exc}") from None
+        self.address = scheduler
+
+    @property
+    def serial(self) -> bool:
+        """True when batches run in this process."""
+        return self._client is None
+
+    @property
+    def workers(self) -> int:
+        """Worker threads that compute batches (1 when serial)."""
+        if self._client is None:
+            return 1
+        info = self._client.scheduler_info(n_workers=-1)["workers"]
+        return sum(w.get("nthreads", 1) for w in info.values())
+
+    def wait_for_workers(self, count: int, timeout: float = 30.0) -> None:
+        """Block until the cluster has at least ``count`` workers (external clusters)."""
+        if self._client is not None:
+            self._client.wait_for_workers(count, timeout=timeout)
+
+    def map(
+        self,
+        fn: Callable,
+        batches: Sequence,
+        *shared: Any,
+        progress: Progress | None = None,
+        cancel: CancelToken | None = None,
+    ) -> list:
+        """``[fn(batch, *shared) for batch in batches]``, computed on the engine.
+
+        Parameters
+        ----------
+        fn : callable
+            A function of an importable module (workers import it by name).
+        batches : sequence
+            One task per batch: give a worker enough work to outweigh the round trip
+            (milliseconds), e.g. a block of designs rather than one.
+        *shared : objects
+            Arguments common to every batch, sent to each worker once.
+        progress : callable(done, total), optional
+            Called after each finished batch (from the calling thread).
+        cancel : object with ``is_set()``, optional
+            Checked while batches run; when set, the batches not yet done are cancelled
+            and :class:`Cancelled` is raised.
+
+        Returns
+        -------
+        list
+            The results in the order of ``batches``.
+        """
+        batches = list(batches)
+        total = len(batches)
+        if self._client is None:
+            results = []
+            for batch in batches:
+                if cancel is not None and cancel.is_set():
+                    raise Cancelled(f"cancelled after {len(results)} of {total} batches")
+                results.append(fn(batch, *shared))
+                if progress:
+                    progress(len(results), total)
+            return results
+        return self._distributed(fn, batches, shared, progress, cancel)
+
+    def _distributed(self, fn, batches, shared, progress, cancel) -> list:
+        client = self._client
+        sent = [client.scatter(s, broadcast=True, hash=False) for s in shared]
+        futures = [client.submit(_run_in_worker, fn, b, *sent, pure=False) for b in batches]
+        finished: queue.SimpleQueue = queue.SimpleQueue()
+        for i, future in enumerate(futures):
+            future.add_done_callback(lambda _, i=i: finished.put(i))
+        results: list = [None] * len(futures)
+        done = 0
+        try:
+            while done < len(futures):
+                if cancel is not None and cancel.is_set():
+                    raise Cancelled(f"cancelled after {done} of {len(futures)} batches")
+                try:
+                    i = finished.get(timeout=POLL_SECONDS)
+                except queue.Empty:
+                    continue
+                results[i] = futures[i].result()
+                done += 1
+                if progress:
+                    progress(done, len(futures))
+        except BaseException:
+            client.cancel(futures)
+            raise
+        return results
+
+    def close(self) -> None:
+        """Disconnect; a local cluster stops."""
+        if self._client is not None:
+            self._client.close()
+            self._client = None
+        if self._cluster is not None:
+            self._cluster.close()
+            self._cluster = None
+
+    def __enter__(self) -> Engine:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def __repr__(self) -> str:
+        where = "serial" if self.serial else ("local" if self._cluster else self.address)
+        return f"Engine({where})"
