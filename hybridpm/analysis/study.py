@@ -1,16 +1,15 @@
 """Design studies: the workspace, accuracy and dexterity figures of designs over a grid of
-inner and outer radii (thesis chapter 6), computed in parallel."""
+inner and outer radii (thesis chapter 6), computed on the engine of :mod:`hybridpm.engine`."""
 
 from __future__ import annotations
 
 import math
-import multiprocessing
 import os
 from collections.abc import Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
 
 import numpy as np
 
+from ..engine import Engine
 from ..model.design import Design
 from .accuracy import DEFAULT_MOTOR_SIGMA, DEFAULT_PISTON_SIGMA, dexterity, error_ellipsoid
 from .inputs import Progress, count_arg
@@ -98,8 +97,7 @@ def study_design(
     return dict(zip(STUDY_COLUMNS, values, strict=True))
 
 
-def _study_task(args: tuple) -> dict:
-    design, kwargs = args
+def _study_task(design: Design, kwargs: dict) -> dict:
     return study_design(design, **kwargs)
 
 
@@ -114,32 +112,35 @@ def design_study(
     leg_radius: float | None = None,
     stewart: bool = False,
     workers: int | None = None,
+    scheduler: str | None = None,
     progress: Progress | None = None,
 ) -> list[dict]:
-    """:func:`study_design` over every pair of radii with outer > inner, in parallel.
+    """:func:`study_design` over every pair of radii with outer > inner, on an engine.
 
     Parameters
     ----------
     inner_radii, outer_radii : sequences of float
         Radii to combine; pairs with outer <= inner are skipped.
     workers : int, optional
-        Processes to use (default: the CPU count); 1 runs in this process.  Workers are
-        spawned, so a script that calls this must keep its top-level work under
-        ``if __name__ == "__main__":``.
+        Worker processes of a local cluster (default: the CPU count); 1 runs in this
+        process.  Workers are spawned, so a script that calls this must keep its top-level
+        work under ``if __name__ == "__main__":`` (see :mod:`hybridpm.engine`).
+    scheduler : str, optional
+        Address of an existing dask scheduler to run on instead (not with ``workers``).
     progress : callable(done, total), optional
         Called after each design.
 
     Returns
     -------
     list of dict
-        One row per design, in the order inner radius, then outer radius.
+        One row per design, in the order inner radius, then outer radius, whatever the
+        engine.
     """
     inner = [float(r) for r in inner_radii]
     outer = [float(r) for r in outer_radii]
     designs = [Design(a, b, stroke) for a in inner for b in outer if b > a]
     if not designs:
         raise ValueError("no pair of radii with outer_radius > inner_radius")
-    count = (os.cpucount_arg() or 1) if workers is None else count_arg("workers", workers, 1)
     kwargs = {
         "resolution": resolution,
         "motor_sigma": motor_sigma,
@@ -147,21 +148,9 @@ def design_study(
         "leg_radius": leg_radius,
         "stewart": stewart,
     }
-    tasks = [(d, kwargs) for d in designs]
-    rows: list[dict | None] = [None] * len(tasks)
-    if count == 1:
-        for i, task in enumerate(tasks):
-            rows[i] = _study_task(task)
-            if progress:
-                progress(i + 1, len(tasks))
-        return rows
-    # Spawned, not forked, workers: a fork would inherit the thread pool of
-    # hybridpm.parallel without its threads, and the first chunked check would hang.
-    context = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(max_workers=min(count, len(tasks)), mp_context=context) as pool:
-        futures = {pool.submit(_study_task, task): i for i, task in enumerate(tasks)}
-        for done, future in enumerate(as_completed(futures), start=1):
-            rows[futures[future]] = future.result()
-            if progress:
-                progress(done, len(tasks))
-    return rows
+    if scheduler is None:
+        # No more worker processes than designs: each costs a start-up.
+        count = (os.cpu_count() or 1) if workers is None else count_arg("workers", workers, 1)
+        workers = min(count, len(designs))
+    with Engine(workers=workers, scheduler=scheduler) as engine:
+        return engine.map(_study_task, designs, kwargs, progress=progress)

@@ -30,6 +30,24 @@ def add_design_arguments(parser: argparse.ArgumentParser, stroke_required: bool 
     parser.add_argument("--stroke", type=float, required=stroke_required, default=None, metavar="S")
 
 
+def add_engine_arguments(parser: argparse.ArgumentParser) -> None:
+    """Where the work runs (:class:`hybridpm.engine.Engine`): local workers or a cluster."""
+    where = parser.add_mutually_exclusive_group()
+    where.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        metavar="N",
+        help="worker processes of a local dask cluster (default: one per core; 1: serial)",
+    )
+    where.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="run on an existing dask cluster, e.g. tcp://10.0.0.5:8786",
+    )
+
+
 def design_from(args: argparse.Namespace) -> Design:
     """The Design named by the construction options (ValueError on bad values)."""
     kwargs = {"inner_radius": args.inner_radius, "outer_radius": args.outer_radius}

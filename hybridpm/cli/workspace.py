@@ -2,7 +2,8 @@
 
 ``workspace`` prints the volume of the constant-orientation workspace, its error estimate,
 its bounds and the yaw range at the reset height; ``design-study`` writes a CSV of
-:func:`hybridpm.workspace.design_study` and PNG plots of it (matplotlib, imported only here).
+:func:`hybridpm.analysis.study.design_study` (on the engine of :mod:`hybridpm.engine`) and PNG
+plots of it (matplotlib, imported only here).
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ from ..analysis.accuracy import DEFAULT_PISTON_SIGMA
 from ..analysis.orientation import yaw_range
 from ..analysis.study import STUDY_COLUMNS, design_study
 from ..analysis.workspace import constant_orientation_workspace
-from .common import add_design_arguments, design_from, emit
+from .common import add_design_arguments, add_engine_arguments, design_from, emit
 
 
 def register(sub) -> None:
@@ -52,7 +53,7 @@ def register(sub) -> None:
         "--piston-sigma", type=float, default=DEFAULT_PISTON_SIGMA, metavar="L", help="piston error"
     )
     _add_limit_arguments(st)
-    st.add_argument("--workers", type=int, default=None, metavar="W", help="processes")
+    add_engine_arguments(st)
     st.add_argument("--out", default="design-study", metavar="DIR", help="output directory")
     st.set_defaults(run=_run_design_study)
 
@@ -130,6 +131,7 @@ def _run_design_study(args) -> int:
         leg_radius=args.leg_radius,
         stewart=args.stewart,
         workers=args.workers,
+        scheduler=args.scheduler,
         progress=TextProgress("design study"),
     )
     out = Path(args.out)
