@@ -89,16 +89,27 @@ def pair_gaps(design: Design, d: tuple, len2: np.ndarray):
     """Squared leg-to-leg distances from leg components ``d`` (three (6, n) arrays).
 
     Yields, for i = 0..4, the block (5 - i, n) of the pairs (i, j), j > i, in the order of
-    LEG_PAIRS.  In the thesis design the base points lie in z = 0, so r = B_i - B_j has no z
-    part there.
+    LEG_PAIRS (see :func:`pair_gaps_from`).
+    """
+    B = design.base_points
+    columns = tuple(B[:, k : k + 1] for k in range(3))
+    yield from pair_gaps_from(columns, design.derived.planar_base, d, len2)
+
+
+def pair_gaps_from(base: tuple, planar: bool, d: tuple, len2: np.ndarray):
+    """:func:`pair_gaps` from the base points as three per-leg columns ``base``.
+
+    ``base`` holds the x, y, z of B_v as arrays with the legs first, broadcastable against
+    the leg components ``d`` (6, ...) and ``len2``: (6, 1) for one design, or (6, D, 1)
+    against components (6, D, n) of D designs.  With ``planar`` (every B_v in z = 0),
+    r = B_i - B_j has no z part.
     """
     dx, dy, dz = d
+    bx, by, bz = base
     inv = 1.0 / len2
-    B = design.base_points
-    planar = design.derived.planar_base
     for i in range(5):
         j = slice(i + 1, 6)
-        rx, ry = (B[i, 0] - B[j, 0])[:, None], (B[i, 1] - B[j, 1])[:, None]
+        rx, ry = bx[i] - bx[j], by[i] - by[j]
         b = dx[i] * dx[j]
         b += dy[i] * dy[j]
         b += dz[i] * dz[j]
@@ -108,7 +119,7 @@ def pair_gaps(design: Design, d: tuple, len2: np.ndarray):
         f += dy[j] * ry
         r2 = rx * rx + ry * ry
         if not planar:
-            rz = (B[i, 2] - B[j, 2])[:, None]
+            rz = bz[i] - bz[j]
             c += dz[i] * rz
             f += dz[j] * rz
             r2 = r2 + rz * rz
@@ -141,14 +152,28 @@ def leg_clearances(design: Design, poses) -> np.ndarray:
 def leg_components(design: Design, R: np.ndarray, t: np.ndarray) -> tuple:
     """Leg vectors A_v - B_v as three (6, n) arrays for rotations R (3, 3) or (n, 3, 3)."""
     p, B = design.platform_points, design.base_points
-    px, py, pz = p[:, 0:1], p[:, 1:2], p[:, 2:3]
-    # With the platform anchors in the plane z' = 0 only the first two columns of R count.
-    flat = design.derived.flat_platform
+    return leg_components_from(
+        tuple(p[:, k : k + 1] for k in range(3)),
+        tuple(B[:, k : k + 1] for k in range(3)),
+        design.derived.flat_platform,
+        R,
+        t,
+    )
+
+
+def leg_components_from(platform: tuple, base: tuple, flat: bool, R, t) -> tuple:
+    """:func:`leg_components` from per-leg columns of the anchors (see :func:`pair_gaps_from`).
+
+    ``platform`` and ``base`` hold the x, y, z of p_v and B_v, each (6, 1) for one design
+    or (6, D, 1) for D designs, giving components (6, n) or (6, D, n).  With ``flat``
+    (every p_v in z' = 0) only the first two columns of R count.
+    """
+    px, py, pz = platform
     out = []
     for k in range(3):
         Rk = R[k] if R.ndim == 2 else R[None, :, k]
         comp = px * Rk[..., 0] + py * Rk[..., 1]
         if not flat:
             comp = comp + pz * Rk[..., 2]
-        out.append((comp - B[:, k : k + 1]) + t[None, :, k])
+        out.append((comp - base[k]) + t[None, :, k])
     return tuple(out)

@@ -16,8 +16,13 @@ from .interference import CHUNK, leg_components, pair_gaps
 from .limits import leg_radius_arg, stewart_counterpart
 
 
-class _Bounds:
-    """The limits of a design as the constants compared by the lean path."""
+class LimitBounds:
+    """The limits of a design as the constants compared by the lean path.
+
+    :meth:`stacked` gives the limits of several designs at once, with a design axis before
+    the pose axis, for :func:`lengths_ok` and :func:`angles_ok` on leg components of shape
+    (6, D, n) (:func:`hybridpm.analysis.interference.leg_components_from`).
+    """
 
     def __init__(self, design: Design, leg_radius: float):
         data = design.derived
@@ -41,6 +46,40 @@ class _Bounds:
         self.contact2 = (2.0 * leg_radius) ** 2
 
 
+    @classmethod
+    def stacked(cls, designs: list[Design], leg_radii) -> LimitBounds:
+        """The limits of ``designs`` (D of them) with leg radii (D,) as arrays (..., D, 1)."""
+        each = [cls(d, r) for d, r in zip(designs, leg_radii, strict=True)]
+        out = cls.__new__(cls)
+        for name, value in vars(each[0]).items():
+            values = [vars(b)[name] for b in each]
+            if isinstance(value, bool):
+                setattr(out, name, all(values))
+            elif isinstance(value, tuple):
+                setattr(out, name, _stacked_columns([v for v in values]))
+            elif value is None and all(v is None for v in values):
+                setattr(out, name, None)
+            else:
+                setattr(out, name, _stack([v for v in values]))
+        return out
+
+
+def _stack(values: list) -> np.ndarray:
+    """Per-design constants (scalars or (k, 1) columns; None as zeros) as (..., D, 1)."""
+    shape = next(np.shape(v) for v in values if v is not None)
+    arrays = [np.zeros(shape) if v is None else np.asarray(v, dtype=float) for v in values]
+    return np.stack(arrays, axis=-2) if len(shape) == 2 else np.array(arrays)[:, None]
+
+
+def _stacked_columns(values: list) -> tuple:
+    """The columns of :func:`_columns_of` of D designs as (k, D, 1), None where all zero."""
+    out = []
+    for c in range(3):
+        cols = [v[c] for v in values]
+        out.append(None if all(col is None for col in cols) else _stack(cols))
+    return tuple(out)
+
+
 def _columns_of(directions: np.ndarray) -> tuple:
     """The x, y, z components of directions (k, 3) as (k, 1) columns, None where all zero
     (so the thesis design's radial axes and its e2 = z skip the products with 0)."""
@@ -58,11 +97,11 @@ def _dot(components: tuple, columns: tuple):
     return total
 
 
-def _lengths_ok(lim: _Bounds, len2: np.ndarray) -> np.ndarray:
+def lengths_ok(lim: LimitBounds, len2: np.ndarray) -> np.ndarray:
     return ~np.any((len2 < lim.len2_lo) | (len2 > lim.len2_hi), axis=0)
 
 
-def _angles_ok(lim: _Bounds, dx, dy, dz, len2, normal) -> np.ndarray:
+def angles_ok(lim: LimitBounds, dx, dy, dz, len2, normal) -> np.ndarray:
     """Lean U-joint, spherical-joint and motor checks on leg components (6, m)."""
     length = np.sqrt(len2)
     axial = _dot((dx, dy, dz), lim.axes)
@@ -79,21 +118,21 @@ def _angles_ok(lim: _Bounds, dx, dy, dz, len2, normal) -> np.ndarray:
     return ~np.any(bad, axis=0)
 
 
-def _joints_chunk(design: Design, lim: _Bounds, R: np.ndarray, t: np.ndarray) -> np.ndarray:
+def _joints_chunk(design: Design, lim: LimitBounds, R: np.ndarray, t: np.ndarray) -> np.ndarray:
     """Lean check of every limit but interference for one chunk."""
     dx, dy, dz = leg_components(design, R, t)
     len2 = dx * dx
     len2 += dy * dy
     len2 += dz * dz
-    ok = _lengths_ok(lim, len2)
+    ok = lengths_ok(lim, len2)
     # The angle checks only for the poses whose leg lengths fit, often under half.
     idx = np.flatnonzero(ok)
     normal = R[:, 2] if R.ndim == 2 else R[idx, :, 2].T[:, None, :]
-    ok[idx] = _angles_ok(lim, dx[:, idx], dy[:, idx], dz[:, idx], len2[:, idx], normal)
+    ok[idx] = angles_ok(lim, dx[:, idx], dy[:, idx], dz[:, idx], len2[:, idx], normal)
     return ok
 
 
-def _clear_chunk(design: Design, lim: _Bounds, R: np.ndarray, t: np.ndarray) -> np.ndarray:
+def _clear_chunk(design: Design, lim: LimitBounds, R: np.ndarray, t: np.ndarray) -> np.ndarray:
     """Lean interference check for one chunk: True where no two legs touch."""
     d = leg_components(design, R, t)
     len2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
@@ -104,7 +143,7 @@ def _clear_chunk(design: Design, lim: _Bounds, R: np.ndarray, t: np.ndarray) -> 
 
 
 def _clear_survivors(
-    design: Design, lim: _Bounds, rotations, t: np.ndarray, ok: np.ndarray
+    design: Design, lim: LimitBounds, rotations, t: np.ndarray, ok: np.ndarray
 ) -> None:
     """Interference, the costly check, on the poses still ``ok`` (in place), gathered
     into full chunks; ``rotations(index)`` gives R for those rows of t (n, 3)."""
@@ -121,7 +160,7 @@ def _clear_survivors(
 
 def _lean(design: Design, radius: float, rotations, t: np.ndarray) -> np.ndarray:
     """Lean verdicts for positions t (n, 3); ``rotations(index)`` gives R for those rows."""
-    lim = _Bounds(design, radius)
+    lim = LimitBounds(design, radius)
     ok = np.empty(t.shape[0], dtype=bool)
 
     def joints(rows: slice) -> None:
@@ -224,7 +263,7 @@ def reachable_grid(
     if len(coords) != 3 or any(c.ndim != 1 or not np.all(np.isfinite(c)) for c in coords):
         raise ValueError("axes must be three 1-D arrays of finite coordinates")
     shape = tuple(c.size for c in coords)
-    lim = _Bounds(design, radius)
+    lim = LimitBounds(design, radius)
     # Leg components at every coordinate, (6, n_k): the constant part plus the coordinate,
     # as in _leg_components.
     comp = [c + coords[k][None, :] for k, c in enumerate(leg_components(design, R, np.zeros((1, 3))))]
@@ -237,11 +276,11 @@ def reachable_grid(
         len2 = len2 + sq[2][:, None, None, :]
         block = len2.shape[1:]
         len2 = len2.reshape(6, -1)
-        fit = _lengths_ok(lim, len2)
+        fit = lengths_ok(lim, len2)
         idx = np.flatnonzero(fit)
         i, j, k = np.unravel_index(idx, block)
         d = (comp[0][:, sl][:, i], comp[1][:, j], comp[2][:, k])
-        fit[idx] = _angles_ok(lim, *d, len2[:, idx], R[:, 2])
+        fit[idx] = angles_ok(lim, *d, len2[:, idx], R[:, 2])
         ok[sl] = fit.reshape(block)
 
     for_chunks(joints, shape[0], rows)
