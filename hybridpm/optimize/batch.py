@@ -461,9 +461,8 @@ def _jacobians(designs, prepared: Prepared, measures, result: BatchResult, rows)
         Q, up, beta = np.empty((21,) + shape), np.empty(shape), np.empty(shape)
     dynamics = needs & {"efforts", "speeds"}
     if dynamics:
-        inertia = np.array(
-            [[task.load.massprops(d).moving.inertia[i, j] for i, j in _SYM] for d in designs]
-        )
+        tensors = [task.load.massprops(d).moving.inertia for d in designs]
+        inertia = np.array([[t[i, j] for i, j in _SYM] for t in tensors])
         peaks = {key: _Running(count) for key in ("torque", "force", "motor_speed", "piston_speed")}
     if "accuracy" in needs:
         errors = {key: _Running(count) for key in ("position", "orientation")}
