@@ -12,8 +12,20 @@ from hybridpm.optimize.batch import MEASURES, evaluate_batch, prepare
 TASK = {
     "trajectory": "circle:300:2",
     "samples": 40,
-    "workspace": {"center": [0, 0, 2000], "size": 400, "points": 2, "tilt": 10, "tilt_directions": 3},
-    "load": {"mass": 100, "payload": 20, "payload_offset": [100, 0, 50], "motor_inertia": 0.5, "rod_mass": 3},
+    "workspace": {
+        "center": [0, 0, 2000],
+        "size": 400,
+        "points": 2,
+        "tilt": 10,
+        "tilt_directions": 3,
+    },
+    "load": {
+        "mass": 100,
+        "payload": 20,
+        "payload_offset": [100, 0, 50],
+        "motor_inertia": 0.5,
+        "rod_mass": 3,
+    },
     "requirements": {"min_conditioning": 0.3, "max_motor_speed": 0.3, "max_force": 900},
     "variables": {"inner_radius": [500, 1500], "outer_radius": [800, 2500]},
     "objectives": list(MEASURES),
@@ -42,7 +54,9 @@ def test_batch_measures_and_violations_equal_the_core_functions(kind):
     for i, design in enumerate(designs):
         check = DesignCheck(design, task)
         reference = check.violations()
-        np.testing.assert_allclose(result.violations[i], list(reference.values()), rtol=1e-7, atol=1e-12)
+        np.testing.assert_allclose(
+            result.violations[i], list(reference.values()), rtol=1e-7, atol=1e-12
+        )
         if reference["reachability"] > 0:
             assert result.first_unreachable[i] == np.argmax(~check.reachable)
             continue
@@ -52,7 +66,10 @@ def test_batch_measures_and_violations_equal_the_core_functions(kind):
             assert value == pytest.approx(expected, rel=1e-7), name
             if pose >= 0:  # the pose reported attains the value (ties may pick another)
                 single = task.poses[pose]
-                assert _at_pose(name, check, pose) == pytest.approx(expected, rel=1e-7), (name, single)
+                assert _at_pose(name, check, pose) == pytest.approx(expected, rel=1e-7), (
+                    name,
+                    single,
+                )
         compared += 1
     assert compared >= 5
 
@@ -72,7 +89,13 @@ def _at_pose(name: str, check: DesignCheck, pose: int) -> float:
 def test_conditioning_certificates_give_the_exact_minimum_over_many_poses():
     task = load_task(
         {
-            "workspace": {"center": [0, 0, 2000], "size": 800, "points": 6, "ranges": {"yaw": [-60, 60]}, "range_points": 5},
+            "workspace": {
+                "center": [0, 0, 2000],
+                "size": 800,
+                "points": 6,
+                "ranges": {"yaw": [-60, 60]},
+                "range_points": 5,
+            },
             "variables": {"inner_radius": [600, 1200], "outer_radius": [1300, 1800]},
             "objectives": ["conditioning"],
             "requirements": {"leg_radius": 0},
@@ -85,5 +108,7 @@ def test_conditioning_certificates_give_the_exact_minimum_over_many_poses():
         check = DesignCheck(design, task)
         if check.reachable.all():
             reached += 1
-            assert result.measures["conditioning"][0][i] == pytest.approx(check.inverse_condition.min(), rel=1e-9)
+            assert result.measures["conditioning"][0][i] == pytest.approx(
+                check.inverse_condition.min(), rel=1e-9
+            )
     assert reached >= 2

@@ -46,7 +46,9 @@ def test_the_best_design_is_within_a_grid_spacing_of_the_brute_force_best():
 
 
 def test_every_returned_design_meets_the_task_pose_by_pose_and_the_front_is_non_dominated():
-    task = load_task({**BEST_CONDITIONING, "objectives": ["footprint", "conditioning"]}).with_search(20, 10, 1)
+    task = load_task(
+        {**BEST_CONDITIONING, "objectives": ["footprint", "conditioning"]}
+    ).with_search(20, 10, 1)
     calls = []
     result = optimize(task, workers=1, progress=calls.append)
     assert len(result.front) >= 3 and result.evaluations == 200
@@ -58,8 +60,12 @@ def test_every_returned_design_meets_the_task_pose_by_pose_and_the_front_is_non_
             assert check_limits(f.design, pose).ok[0], i
             assert conditioning(f.design, pose)[0] >= 0.05
         assert f.objectives["footprint"] == f.design.outer_radius
-        assert f.objectives["conditioning"] == pytest.approx(conditioning(f.design, task.poses)[0].min())
-        assert f.objectives["conditioning"] == pytest.approx(conditioning(f.design, task.poses[f.worst_pose])[0])
+        assert f.objectives["conditioning"] == pytest.approx(
+            conditioning(f.design, task.poses)[0].min()
+        )
+        assert f.objectives["conditioning"] == pytest.approx(
+            conditioning(f.design, task.poses[f.worst_pose])[0]
+        )
     signs = np.array([OBJECTIVES[n].sign for n in task.objectives])
     F = np.array([[f.objectives[n] for n in task.objectives] for f in result.front]) * signs
     for i in range(len(F)):

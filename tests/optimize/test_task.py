@@ -35,13 +35,23 @@ def test_the_smallest_task_file_works_as_written():
 
 def test_every_pose_source_lands_in_the_task(tmp_path):
     traj = circle(DEFAULT.reset_pose, 200.0, 2.0, 50)
-    write_ikd(tmp_path / "rec.ikd", DEFAULT, sample_rows(traj.times, traj.poses, inverse_kinematics(DEFAULT, traj.poses)))
+    write_ikd(
+        tmp_path / "rec.ikd",
+        DEFAULT,
+        sample_rows(traj.times, traj.poses, inverse_kinematics(DEFAULT, traj.poses)),
+    )
     data = {
         **SMALLEST,
         "recording": "rec.ikd",
         "trajectory": "sine:z:100:1:1",
         "samples": 30,
-        "workspace": {"center": [0, 0, 2000], "size": 600, "points": 2, "tilt": 15, "tilt_directions": 4},
+        "workspace": {
+            "center": [0, 0, 2000],
+            "size": 600,
+            "points": 2,
+            "tilt": 15,
+            "tilt_directions": 4,
+        },
     }
     (tmp_path / "task.json").write_text(json.dumps(data))
     task = load_task(tmp_path / "task.json")  # the recording is found beside the task file
@@ -100,7 +110,14 @@ def test_a_task_built_from_a_recording_and_workspace_settings():
             "variables",
             "can never exceed",
         ),
-        ({"fixed": {"stroke": 2000, "outer_radius": 900}, "variables": {"inner_radius": [1000, 1200]}}, "variables", "can never exceed"),
+        (
+            {
+                "fixed": {"stroke": 2000, "outer_radius": 900},
+                "variables": {"inner_radius": [1000, 1200]},
+            },
+            "variables",
+            "can never exceed",
+        ),
         ({"objectives": ["speed"]}, "objectives[0]", "unknown objective"),
         ({"objectives": ["peak_torque"]}, "load", "required for peak_torque"),
         ({"trajectory": "spiral:3"}, "trajectory", "unknown kind"),

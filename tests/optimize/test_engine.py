@@ -1,0 +1,141 @@
+"""The engine (hybridpm.engine) and the same fronts serially, on a local cluster and on an
+external one (a dask scheduler and two dask workers on 127.0.0.1, started here)."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import socket
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hybridpm.engine import Cancelled, Engine
+from hybridpm.optimize import load_task, optimize
+
+ROOT = Path(__file__).resolve().parents[2]
+TASK = {
+    "poses": [[0, 0, 2000, 0, 0, 0], [300, -200, 1800, 10, -5, 20]],
+    "requirements": {"min_conditioning": 0.05},
+    "variables": {"inner_radius": [500, 1500], "outer_radius": [800, 2500]},
+    "objectives": ["footprint", "conditioning"],
+    "search": {"population": 12, "generations": 3, "seed": 7},
+}
+
+
+@pytest.fixture(scope="module")
+def local():
+    with Engine(workers=2) as engine:
+        yield engine
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture(scope="module")
+def external():
+    """A scheduler and two single-threaded workers on loopback, stopped at the end."""
+    dask = shutil.which("dask") or pytest.fail("the dask command is not installed")
+    port = _free_port()
+    address = f"tcp://127.0.0.1:{port}"
+    env = {
+        **os.environ,
+        "PYTHONPATH": os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]),
+    }
+    quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL, "env": env}
+    procs = [
+        subprocess.Popen(
+            [dask, "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
+            **quiet,
+        )
+    ]
+    for _ in range(2):
+        procs.append(
+            subprocess.Popen(
+                [
+                    dask,
+                    "worker",
+                    address,
+                    "--nthreads",
+                    "1",
+                    "--no-nanny",
+                    "--no-dashboard",
+                    "--host",
+                    "127.0.0.1",
+                ],
+                **quiet,
+            )
+        )
+    try:
+        deadline = time.monotonic() + 30
+        engine = None
+        while engine is None:
+            try:
+                engine = Engine(scheduler=address, timeout=2)
+            except ValueError:
+                if time.monotonic() > deadline:
+                    raise
+                time.sleep(0.2)
+        engine.wait_for_workers(2, timeout=30)
+        yield engine
+        engine.close()
+    finally:
+        for p in procs[::-1]:
+            p.terminate()
+        for p in procs:
+            try:
+                p.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                p.kill()
+
+
+@pytest.mark.parametrize("where", ["serial", "local"])
+def test_map_keeps_the_order_reports_progress_and_cancels(where, local):
+    engine = Engine(workers=1) if where == "serial" else local
+    calls = []
+    batches = [[1] * 200_000, [2], [3] * 5]
+    assert engine.map(sum, batches, progress=lambda d, t: calls.append((d, t))) == [200_000, 2, 15]
+    assert calls[-1] == (3, 3) and len(calls) == 3
+    assert engine.map(pow, [2, 3], 2) == [4, 9]  # a shared argument
+    stop = threading.Event()
+    stop.set()
+    with pytest.raises(Cancelled):
+        engine.map(time.sleep, [0.5] * 4, cancel=stop)
+
+
+def test_engine_arguments_are_checked():
+    with pytest.raises(ValueError, match="either scheduler or workers"):
+        Engine(workers=2, scheduler="tcp://127.0.0.1:1")
+    with pytest.raises(ValueError, match="workers must be an integer >= 1"):
+        Engine(workers=0)
+    assert Engine(workers=1).serial and Engine(workers=1).workers == 1
+
+
+def _front(result) -> np.ndarray:
+    rows = [
+        [f.design.inner_radius, f.design.outer_radius, *f.objectives.values()] for f in result.front
+    ]
+    return np.array(rows)
+
+
+def test_the_same_seed_gives_the_same_front_serially_locally_and_on_an_external_cluster(
+    local, external
+):
+    task = load_task(TASK)
+    serial = optimize(task, workers=1)
+    on_local = optimize(task, engine=local)
+    on_external = optimize(task, engine=external)
+    assert len(serial.front) >= 3
+    assert on_local.workers == 2 and on_external.workers == 2
+    np.testing.assert_array_equal(_front(serial), _front(on_local))
+    np.testing.assert_array_equal(_front(serial), _front(on_external))
+    assert serial.evaluations == on_local.evaluations == on_external.evaluations
+    assert sys.modules["hybridpm"].__file__.startswith(str(ROOT))
