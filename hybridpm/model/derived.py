@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .legs import ACTUATOR_LEGS, MOTOR_LEGS, PISTON_LEGS, RADIAL_AXES, ring_points
+from .vec3 import cross
 
 if TYPE_CHECKING:
     from .design import Design
@@ -40,11 +41,11 @@ def axis_frames(axes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
     An axis along z takes e1 = u x x / |u x x| instead, so every axis has a frame.
     """
-    e1 = np.cross(axes, [0.0, 0.0, 1.0])
+    e1 = cross(axes, np.array([0.0, 0.0, 1.0]))
     vertical = np.linalg.norm(e1, axis=1) < 1e-9
-    e1[vertical] = np.cross(axes[vertical], [1.0, 0.0, 0.0])
+    e1[vertical] = cross(axes[vertical], np.array([1.0, 0.0, 0.0]))
     e1 /= np.linalg.norm(e1, axis=1, keepdims=True)
-    return e1, np.cross(e1, axes)
+    return e1, cross(e1, axes)
 
 
 @dataclass(frozen=True, eq=False)

@@ -83,6 +83,7 @@ class Prepared:
     twist_rates: np.ndarray | None  # (N, 6) SI
     wrench0: np.ndarray | None  # (N, 6) SI: force and the moment of the force about the origin
     inertia_moments: np.ndarray | None  # (6, N, 3): moment per unit entry of the inertia
+    inertia_model: tuple | None  # (A, B): the inertia A + B r^2 of Load.inertia_model
 
 
 @dataclass
@@ -122,7 +123,9 @@ def prepare(task, measures) -> Prepared:
     ref_max = ref_min = None
     if "conditioning" in needs:
         ref_max, ref_min = _reference_vectors(task, poses)
-    out = dict(twists=None, twist_rates=None, wrench0=None, inertia_moments=None)
+    out = dict(
+        twists=None, twist_rates=None, wrench0=None, inertia_moments=None, inertia_model=None
+    )
     if needs & {"efforts", "speeds"}:
         out.update(_motion_data(task, R))
     return Prepared(task, R, frozenset(needs), ref_max, ref_min, **out)
@@ -186,6 +189,7 @@ def _motion_data(task, R: np.ndarray) -> dict:
         twist_rates=rates,
         wrench0=np.concatenate([force, np.cross(c, force)], axis=1),
         inertia_moments=moments,
+        inertia_model=task.load.inertia_model(),
     )
 
 
@@ -461,8 +465,10 @@ def _jacobians(designs, prepared: Prepared, measures, result: BatchResult, rows)
         Q, up, beta = np.empty((21,) + shape), np.empty(shape), np.empty(shape)
     dynamics = needs & {"efforts", "speeds"}
     if dynamics:
-        tensors = [task.load.massprops(d).moving.inertia for d in designs]
-        inertia = np.array([[t[i, j] for i, j in _SYM] for t in tensors])
+        base, slope = prepared.inertia_model
+        radii = np.array([d.platform_outer * _S for d in designs])
+        tensors = base + radii[:, None, None] ** 2 * slope
+        inertia = np.stack([tensors[:, i, j] for i, j in _SYM], axis=1)
         peaks = {key: _Running(count) for key in ("torque", "force", "motor_speed", "piston_speed")}
     if "accuracy" in needs:
         errors = {key: _Running(count) for key in ("position", "orientation")}

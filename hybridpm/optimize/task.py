@@ -94,6 +94,19 @@ class Load:
     rod_mass: float = 0.0
     gravity: tuple = (0.0, 0.0, -9.81)
 
+    def inertia_model(self) -> tuple[np.ndarray, np.ndarray]:
+        """(A, B) with the inertia tensor of platform and payload (kg m^2, platform frame)
+        equal to A + B r^2 for an outer platform radius r (m): only the plate depends on
+        r, as m r^2 (1/8, 1/8, 1/4); the payload's parallel-axis terms do not."""
+        one, two = (
+            self.massprops(
+                Design(0.5 * r / length_scale("mm"), r / length_scale("mm"))
+            ).moving.inertia
+            for r in (1.0, 2.0)
+        )
+        slope = (two - one) / 3.0
+        return one - slope, slope
+
     def massprops(self, design: Design) -> MassProperties:
         """The moving parts for ``design``: a uniform triangular plate through its outer
         platform anchors and the payload, as the ``dynamics`` command builds them."""

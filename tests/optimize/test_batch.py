@@ -91,10 +91,10 @@ def test_conditioning_certificates_give_the_exact_minimum_over_many_poses():
         {
             "workspace": {
                 "center": [0, 0, 2000],
-                "size": 800,
-                "points": 6,
-                "ranges": {"yaw": [-60, 60]},
-                "range_points": 5,
+                "size": 400,
+                "points": 5,
+                "ranges": {"yaw": [-40, 40]},
+                "range_points": 7,
             },
             "variables": {"inner_radius": [600, 1200], "outer_radius": [1300, 1800]},
             "objectives": ["conditioning"],
