@@ -25,59 +25,55 @@ class LimitBounds:
     """
 
     def __init__(self, design: Design, leg_radius: float):
-        data = design.derived
-        lo = np.empty(6)
-        hi = np.empty(6)
-        # A piston reading is its length plus the offset.
-        lo[PISTON_LEGS] = np.maximum(design.piston_range[0] - data.offsets[3:], 0.0)
-        hi[PISTON_LEGS] = design.piston_range[1] - data.offsets[3:]
-        lo[MOTOR_LEGS], hi[MOTOR_LEGS] = design.leg_length_range
-        self.len2_lo, self.len2_hi = (lo**2)[:, None], (np.maximum(hi, 0.0) ** 2)[:, None]
-        # a24 in [lo, hi] <=> cos(hi) |d| <= d . u <= cos(lo) |d|.
-        self.cos_u_lo = math.cos(design.ujoint_range[1])
-        self.cos_u_hi = math.cos(design.ujoint_range[0])
-        self.cos_cone = math.cos(design.sphere_cone)
-        self.axes = _columns_of(data.joint_axes)
-        m = MOTOR_LEGS
-        self.tangent, self.normal = _columns_of(data.tangents[m]), _columns_of(data.normals[m])
-        self.motor_offsets = data.offsets[:3, None] if data.has_offsets else None
-        self.motor_lo, self.motor_hi = design.motor_range
-        self.motor_free = self.motor_lo <= -math.pi and self.motor_hi >= math.pi
-        self.contact2 = (2.0 * leg_radius) ** 2
-
+        self._fill([design], np.array([leg_radius], dtype=float), single=True)
 
     @classmethod
     def stacked(cls, designs: list[Design], leg_radii) -> LimitBounds:
         """The limits of ``designs`` (D of them) with leg radii (D,) as arrays (..., D, 1)."""
-        each = [cls(d, r) for d, r in zip(designs, leg_radii, strict=True)]
         out = cls.__new__(cls)
-        for name, value in vars(each[0]).items():
-            values = [vars(b)[name] for b in each]
-            if isinstance(value, bool):
-                setattr(out, name, all(values))
-            elif isinstance(value, tuple):
-                setattr(out, name, _stacked_columns([v for v in values]))
-            elif value is None and all(v is None for v in values):
-                setattr(out, name, None)
-            else:
-                setattr(out, name, _stack([v for v in values]))
+        out._fill(list(designs), np.asarray(leg_radii, dtype=float), single=False)
         return out
 
+    def _fill(self, designs: list[Design], radii: np.ndarray, single: bool) -> None:
+        data = [d.derived for d in designs]
 
-def _stack(values: list) -> np.ndarray:
-    """Per-design constants (scalars or (k, 1) columns; None as zeros) as (..., D, 1)."""
-    shape = next(np.shape(v) for v in values if v is not None)
-    arrays = [np.zeros(shape) if v is None else np.asarray(v, dtype=float) for v in values]
-    return np.stack(arrays, axis=-2) if len(shape) == 2 else np.array(arrays)[:, None]
+        def legs(values: np.ndarray):  # (k, D) per leg and design
+            return values[:, 0, None] if single else values[:, :, None]
 
+        def each(values: np.ndarray):  # (D,) per design
+            return float(values[0]) if single else values[:, None]
 
-def _stacked_columns(values: list) -> tuple:
-    """The columns of :func:`_columns_of` of D designs as (k, D, 1), None where all zero."""
-    out = []
-    for c in range(3):
-        cols = [v[c] for v in values]
-        out.append(None if all(col is None for col in cols) else _stack(cols))
-    return tuple(out)
+        def columns(directions: np.ndarray) -> tuple:  # (k, D, 3)
+            if single:
+                return _columns_of(directions[:, 0])
+            return tuple(
+                directions[:, :, c, None] if np.any(directions[:, :, c] != 0.0) else None
+                for c in range(3)
+            )
+
+        offsets = np.array([x.offsets for x in data]).T  # (6, D)
+        pistons, passive = (
+            np.array([getattr(d, n) for d in designs]) for n in ("piston_range", "leg_length_range")
+        )
+        lo, hi = np.empty((6, len(designs))), np.empty((6, len(designs)))
+        # A piston reading is its length plus the offset.
+        lo[PISTON_LEGS] = np.maximum(pistons[:, 0] - offsets[3:], 0.0)
+        hi[PISTON_LEGS] = pistons[:, 1] - offsets[3:]
+        lo[MOTOR_LEGS], hi[MOTOR_LEGS] = passive[:, 0], passive[:, 1]
+        self.len2_lo, self.len2_hi = legs(lo**2), legs(np.maximum(hi, 0.0) ** 2)
+        # a24 in [lo, hi] <=> cos(hi) |d| <= d . u <= cos(lo) |d|.
+        ujoint = np.array([d.ujoint_range for d in designs])
+        self.cos_u_lo, self.cos_u_hi = each(np.cos(ujoint[:, 1])), each(np.cos(ujoint[:, 0]))
+        self.cos_cone = each(np.cos([d.sphere_cone for d in designs]))
+        self.axes = columns(np.stack([x.joint_axes for x in data], axis=1))
+        m = MOTOR_LEGS
+        self.tangent = columns(np.stack([x.tangents[m] for x in data], axis=1))
+        self.normal = columns(np.stack([x.normals[m] for x in data], axis=1))
+        self.motor_offsets = legs(offsets[:3]) if any(x.has_offsets for x in data) else None
+        motor = np.array([d.motor_range for d in designs])
+        self.motor_lo, self.motor_hi = each(motor[:, 0]), each(motor[:, 1])
+        self.motor_free = bool(np.all((motor[:, 0] <= -math.pi) & (motor[:, 1] >= math.pi)))
+        self.contact2 = each((2.0 * radii) ** 2)
 
 
 def _columns_of(directions: np.ndarray) -> tuple:
@@ -266,7 +262,9 @@ def reachable_grid(
     lim = LimitBounds(design, radius)
     # Leg components at every coordinate, (6, n_k): the constant part plus the coordinate,
     # as in _leg_components.
-    comp = [c + coords[k][None, :] for k, c in enumerate(leg_components(design, R, np.zeros((1, 3))))]
+    comp = [
+        c + coords[k][None, :] for k, c in enumerate(leg_components(design, R, np.zeros((1, 3))))
+    ]
     sq = [c * c for c in comp]
     ok = np.empty(shape, dtype=bool)
     rows = max(1, CHUNK * 8 // max(1, shape[1] * shape[2]))

@@ -272,7 +272,11 @@ class _Pairs:
         self.d, self.arm, self.unit, self.ab = d, arm, unit, (a, b)
         self.Q = np.empty((21, self.H.shape[-1]))
         for i in range(6):
-            self.Q[_T[i][0] : _T[i][i] + 1] = np.sum(self.H[i][None] * self.H[: i + 1], axis=1)
+            for j in range(i + 1):
+                q = self.Q[_T[i][j]]
+                np.multiply(self.H[i, 0], self.H[j, 0], out=q)
+                for c in range(1, 6):
+                    q += self.H[i, c] * self.H[j, c]
         self._chol = None
 
     def q(self, i: int, j: int) -> np.ndarray:

@@ -1,0 +1,80 @@
+"""Design optimisation: evaluations per second, the speed-up from 1 to 2 workers, and the
+wall time of the worked example.
+
+Run by hand: ``python benchmarks/bench_optimize.py``.  Targets: at least 2,000 design
+evaluations per second for a 1,000-pose task with efforts (on two cores), the worked
+example (``assets/tasks/circle_tilt.json``) in at most 60 s.  The baseline, measured in the
+same run, is the re-check of one design with the ordinary core functions
+(:class:`hybridpm.optimize.DesignCheck`), design by design.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+from common import best_of
+
+from hybridpm.engine import Engine
+from hybridpm.optimize import DesignCheck, load_task, optimize
+from hybridpm.optimize.batch import prepare
+from hybridpm.optimize.search import BLOCK, evaluate_block
+
+TARGET_RATE = 2000
+TARGET_EXAMPLE = 60.0
+EXAMPLE = Path(__file__).resolve().parents[1] / "assets" / "tasks" / "circle_tilt.json"
+#: A 1,000-pose task with efforts: a circle of 1,000 samples, the reachability and
+#: conditioning requirements and three objectives.
+TASK = {
+    "trajectory": "circle:300:2",
+    "samples": 1000,
+    "load": {"mass": 100, "payload": 20},
+    "requirements": {"min_conditioning": 0.05},
+    "variables": {"inner_radius": [800, 1200], "outer_radius": [1400, 2000]},
+    "objectives": ["footprint", "peak_torque", "peak_force"],
+}
+DESIGNS = 256
+
+
+def main() -> None:
+    task = load_task(TASK)
+    prepared = prepare(task, ["footprint", "peak_torque", "peak_force"])
+    rng = np.random.default_rng(1)
+    X = rng.uniform(*task.bounds, (DESIGNS, 2))
+    blocks = [X[s : s + BLOCK] for s in range(0, DESIGNS, BLOCK)]
+    evaluate_block(blocks[0], prepared)  # warm-up
+    seconds = best_of(lambda: [evaluate_block(b, prepared) for b in blocks], repeat=3)
+    serial = DESIGNS / seconds
+    loop = best_of(lambda: [DesignCheck(task.design(x), task).violations() for x in X[:8]], 1)
+    baseline = 8 / loop
+    print(f"task: {len(task.poses)} poses with efforts, {DESIGNS} designs in blocks of {BLOCK}")
+    print(f"baseline, core functions design by design: {baseline:,.0f} designs/s")
+    print(f"batch evaluation, 1 process: {serial:,.0f} designs/s (x{serial / baseline:.1f})")
+    rates = {}
+    for workers in (1, 2):
+        with Engine(workers=workers) as engine:
+            engine.map(evaluate_block, blocks[:2], prepared)  # start the workers' imports
+            t = best_of(lambda e=engine: e.map(evaluate_block, blocks, prepared), repeat=3)
+            rates[workers] = DESIGNS / t
+        kind = "serial" if workers == 1 else "local cluster"
+        verdict = "meets" if rates[workers] >= TARGET_RATE else "MISSES"
+        print(
+            f"engine, {workers} worker{'s' if workers > 1 else ''} ({kind}): "
+            f"{rates[workers]:,.0f} designs/s ({verdict} {TARGET_RATE:,})"
+        )
+    print(f"speed-up from 1 to 2 workers: x{rates[2] / rates[1]:.2f}")
+    example = load_task(EXAMPLE)
+    start = time.perf_counter()
+    result = optimize(example)
+    wall = time.perf_counter() - start
+    verdict = "meets" if wall <= TARGET_EXAMPLE else "MISSES"
+    print(
+        f"worked example: {result.evaluations} designs x {len(example.poses)} poses on "
+        f"{result.workers} workers in {wall:.1f} s, cluster start included ({verdict} "
+        f"{TARGET_EXAMPLE:.0f} s); front of {len(result.front)} designs"
+    )
+
+
+if __name__ == "__main__":
+    main()
