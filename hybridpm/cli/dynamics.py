@@ -138,11 +138,12 @@ def _run_dynamics(args) -> int:
     design = design_from(args)
     scale = length_scale(args.length_unit)
     traj, notes = parse_trajectory(args.trajectory, design, args.samples, args.length_unit)
-    mass = MassProperties.uniform(
+    mass = MassProperties.of_design(
+        design,
         args.mass,
-        design.platform_outer * scale,
-        payload=args.payload,
-        payload_com=np.asarray(args.payload_offset) * scale,
+        args.payload,
+        args.payload_offset,
+        args.length_unit,
         motor_inertia=args.motor_inertia,
         rod_mass=args.rod_mass,
         gravity=args.gravity,

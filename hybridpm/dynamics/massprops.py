@@ -16,6 +16,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..model.units import DEFAULT_LENGTH_UNIT, length_scale
+
 #: Standard gravity pointing down the base z axis (m/s^2).
 STANDARD_GRAVITY = (0.0, 0.0, -9.81)
 
@@ -209,6 +211,28 @@ class MassProperties:
         return cls(
             platform=RigidBody.triangular_plate(mass, circumradius),
             payload=RigidBody.point(payload, payload_com),
+            **kwargs,
+        )
+
+    @classmethod
+    def of_design(
+        cls,
+        design,
+        mass: float,
+        payload: float = 0.0,
+        payload_offset=(0.0, 0.0, 0.0),
+        length_unit=DEFAULT_LENGTH_UNIT,
+        **kwargs,
+    ) -> MassProperties:
+        """:meth:`uniform` for ``design``: the plate through its outer platform anchors, the
+        payload at ``payload_offset`` (platform frame, design unit); other fields (kg,
+        kg m^2, m/s^2) as keyword arguments.  What the ``dynamics`` command builds."""
+        scale = length_scale(length_unit)
+        return cls.uniform(
+            mass,
+            design.platform_outer * scale,
+            payload=payload,
+            payload_com=np.asarray(payload_offset, dtype=float) * scale,
             **kwargs,
         )
 

@@ -108,14 +108,13 @@ class Load:
         return one - slope, slope
 
     def massprops(self, design: Design) -> MassProperties:
-        """The moving parts for ``design``: a uniform triangular plate through its outer
-        platform anchors and the payload, as the ``dynamics`` command builds them."""
-        scale = length_scale("mm")
-        return MassProperties.uniform(
+        """The moving parts for ``design`` (:meth:`MassProperties.of_design`, mm)."""
+        return MassProperties.of_design(
+            design,
             self.mass,
-            design.platform_outer * scale,
-            payload=self.payload,
-            payload_com=np.asarray(self.payload_offset) * scale,
+            self.payload,
+            self.payload_offset,
+            "mm",
             motor_inertia=self.motor_inertia,
             rod_mass=self.rod_mass,
             gravity=self.gravity,
