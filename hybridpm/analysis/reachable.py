@@ -16,29 +16,64 @@ from .interference import CHUNK, leg_components, pair_gaps
 from .limits import leg_radius_arg, stewart_counterpart
 
 
-class _Bounds:
-    """The limits of a design as the constants compared by the lean path."""
+class LimitBounds:
+    """The limits of a design as the constants compared by the lean path.
+
+    :meth:`stacked` gives the limits of several designs at once, with a design axis before
+    the pose axis, for :func:`lengths_ok` and :func:`angles_ok` on leg components of shape
+    (6, D, n) (:func:`hybridpm.analysis.interference.leg_components_from`).
+    """
 
     def __init__(self, design: Design, leg_radius: float):
-        data = design.derived
-        lo = np.empty(6)
-        hi = np.empty(6)
+        self._fill([design], np.array([leg_radius], dtype=float), single=True)
+
+    @classmethod
+    def stacked(cls, designs: list[Design], leg_radii) -> LimitBounds:
+        """The limits of ``designs`` (D of them) with leg radii (D,) as arrays (..., D, 1)."""
+        out = cls.__new__(cls)
+        out._fill(list(designs), np.asarray(leg_radii, dtype=float), single=False)
+        return out
+
+    def _fill(self, designs: list[Design], radii: np.ndarray, single: bool) -> None:
+        data = [d.derived for d in designs]
+
+        def legs(values: np.ndarray):  # (k, D) per leg and design
+            return values[:, 0, None] if single else values[:, :, None]
+
+        def each(values: np.ndarray):  # (D,) per design
+            return float(values[0]) if single else values[:, None]
+
+        def columns(directions: np.ndarray) -> tuple:  # (k, D, 3)
+            if single:
+                return _columns_of(directions[:, 0])
+            return tuple(
+                directions[:, :, c, None] if np.any(directions[:, :, c] != 0.0) else None
+                for c in range(3)
+            )
+
+        offsets = np.array([x.offsets for x in data]).T  # (6, D)
+        pistons, passive = (
+            np.array([getattr(d, n) for d in designs]) for n in ("piston_range", "leg_length_range")
+        )
+        lo, hi = np.empty((6, len(designs))), np.empty((6, len(designs)))
         # A piston reading is its length plus the offset.
-        lo[PISTON_LEGS] = np.maximum(design.piston_range[0] - data.offsets[3:], 0.0)
-        hi[PISTON_LEGS] = design.piston_range[1] - data.offsets[3:]
-        lo[MOTOR_LEGS], hi[MOTOR_LEGS] = design.leg_length_range
-        self.len2_lo, self.len2_hi = (lo**2)[:, None], (np.maximum(hi, 0.0) ** 2)[:, None]
+        lo[PISTON_LEGS] = np.maximum(pistons[:, 0] - offsets[3:], 0.0)
+        hi[PISTON_LEGS] = pistons[:, 1] - offsets[3:]
+        lo[MOTOR_LEGS], hi[MOTOR_LEGS] = passive[:, 0], passive[:, 1]
+        self.len2_lo, self.len2_hi = legs(lo**2), legs(np.maximum(hi, 0.0) ** 2)
         # a24 in [lo, hi] <=> cos(hi) |d| <= d . u <= cos(lo) |d|.
-        self.cos_u_lo = math.cos(design.ujoint_range[1])
-        self.cos_u_hi = math.cos(design.ujoint_range[0])
-        self.cos_cone = math.cos(design.sphere_cone)
-        self.axes = _columns_of(data.joint_axes)
+        ujoint = np.array([d.ujoint_range for d in designs])
+        self.cos_u_lo, self.cos_u_hi = each(np.cos(ujoint[:, 1])), each(np.cos(ujoint[:, 0]))
+        self.cos_cone = each(np.cos([d.sphere_cone for d in designs]))
+        self.axes = columns(np.stack([x.joint_axes for x in data], axis=1))
         m = MOTOR_LEGS
-        self.tangent, self.normal = _columns_of(data.tangents[m]), _columns_of(data.normals[m])
-        self.motor_offsets = data.offsets[:3, None] if data.has_offsets else None
-        self.motor_lo, self.motor_hi = design.motor_range
-        self.motor_free = self.motor_lo <= -math.pi and self.motor_hi >= math.pi
-        self.contact2 = (2.0 * leg_radius) ** 2
+        self.tangent = columns(np.stack([x.tangents[m] for x in data], axis=1))
+        self.normal = columns(np.stack([x.normals[m] for x in data], axis=1))
+        self.motor_offsets = legs(offsets[:3]) if any(x.has_offsets for x in data) else None
+        motor = np.array([d.motor_range for d in designs])
+        self.motor_lo, self.motor_hi = each(motor[:, 0]), each(motor[:, 1])
+        self.motor_free = bool(np.all((motor[:, 0] <= -math.pi) & (motor[:, 1] >= math.pi)))
+        self.contact2 = each((2.0 * radii) ** 2)
 
 
 def _columns_of(directions: np.ndarray) -> tuple:
@@ -58,11 +93,11 @@ def _dot(components: tuple, columns: tuple):
     return total
 
 
-def _lengths_ok(lim: _Bounds, len2: np.ndarray) -> np.ndarray:
+def lengths_ok(lim: LimitBounds, len2: np.ndarray) -> np.ndarray:
     return ~np.any((len2 < lim.len2_lo) | (len2 > lim.len2_hi), axis=0)
 
 
-def _angles_ok(lim: _Bounds, dx, dy, dz, len2, normal) -> np.ndarray:
+def angles_ok(lim: LimitBounds, dx, dy, dz, len2, normal) -> np.ndarray:
     """Lean U-joint, spherical-joint and motor checks on leg components (6, m)."""
     length = np.sqrt(len2)
     axial = _dot((dx, dy, dz), lim.axes)
@@ -79,21 +114,21 @@ def _angles_ok(lim: _Bounds, dx, dy, dz, len2, normal) -> np.ndarray:
     return ~np.any(bad, axis=0)
 
 
-def _joints_chunk(design: Design, lim: _Bounds, R: np.ndarray, t: np.ndarray) -> np.ndarray:
+def _joints_chunk(design: Design, lim: LimitBounds, R: np.ndarray, t: np.ndarray) -> np.ndarray:
     """Lean check of every limit but interference for one chunk."""
     dx, dy, dz = leg_components(design, R, t)
     len2 = dx * dx
     len2 += dy * dy
     len2 += dz * dz
-    ok = _lengths_ok(lim, len2)
+    ok = lengths_ok(lim, len2)
     # The angle checks only for the poses whose leg lengths fit, often under half.
     idx = np.flatnonzero(ok)
     normal = R[:, 2] if R.ndim == 2 else R[idx, :, 2].T[:, None, :]
-    ok[idx] = _angles_ok(lim, dx[:, idx], dy[:, idx], dz[:, idx], len2[:, idx], normal)
+    ok[idx] = angles_ok(lim, dx[:, idx], dy[:, idx], dz[:, idx], len2[:, idx], normal)
     return ok
 
 
-def _clear_chunk(design: Design, lim: _Bounds, R: np.ndarray, t: np.ndarray) -> np.ndarray:
+def _clear_chunk(design: Design, lim: LimitBounds, R: np.ndarray, t: np.ndarray) -> np.ndarray:
     """Lean interference check for one chunk: True where no two legs touch."""
     d = leg_components(design, R, t)
     len2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
@@ -104,7 +139,7 @@ def _clear_chunk(design: Design, lim: _Bounds, R: np.ndarray, t: np.ndarray) -> 
 
 
 def _clear_survivors(
-    design: Design, lim: _Bounds, rotations, t: np.ndarray, ok: np.ndarray
+    design: Design, lim: LimitBounds, rotations, t: np.ndarray, ok: np.ndarray
 ) -> None:
     """Interference, the costly check, on the poses still ``ok`` (in place), gathered
     into full chunks; ``rotations(index)`` gives R for those rows of t (n, 3)."""
@@ -121,7 +156,7 @@ def _clear_survivors(
 
 def _lean(design: Design, radius: float, rotations, t: np.ndarray) -> np.ndarray:
     """Lean verdicts for positions t (n, 3); ``rotations(index)`` gives R for those rows."""
-    lim = _Bounds(design, radius)
+    lim = LimitBounds(design, radius)
     ok = np.empty(t.shape[0], dtype=bool)
 
     def joints(rows: slice) -> None:
@@ -224,10 +259,12 @@ def reachable_grid(
     if len(coords) != 3 or any(c.ndim != 1 or not np.all(np.isfinite(c)) for c in coords):
         raise ValueError("axes must be three 1-D arrays of finite coordinates")
     shape = tuple(c.size for c in coords)
-    lim = _Bounds(design, radius)
+    lim = LimitBounds(design, radius)
     # Leg components at every coordinate, (6, n_k): the constant part plus the coordinate,
     # as in _leg_components.
-    comp = [c + coords[k][None, :] for k, c in enumerate(leg_components(design, R, np.zeros((1, 3))))]
+    comp = [
+        c + coords[k][None, :] for k, c in enumerate(leg_components(design, R, np.zeros((1, 3))))
+    ]
     sq = [c * c for c in comp]
     ok = np.empty(shape, dtype=bool)
     rows = max(1, CHUNK * 8 // max(1, shape[1] * shape[2]))
@@ -237,11 +274,11 @@ def reachable_grid(
         len2 = len2 + sq[2][:, None, None, :]
         block = len2.shape[1:]
         len2 = len2.reshape(6, -1)
-        fit = _lengths_ok(lim, len2)
+        fit = lengths_ok(lim, len2)
         idx = np.flatnonzero(fit)
         i, j, k = np.unravel_index(idx, block)
         d = (comp[0][:, sl][:, i], comp[1][:, j], comp[2][:, k])
-        fit[idx] = _angles_ok(lim, *d, len2[:, idx], R[:, 2])
+        fit[idx] = angles_ok(lim, *d, len2[:, idx], R[:, 2])
         ok[sl] = fit.reshape(block)
 
     for_chunks(joints, shape[0], rows)

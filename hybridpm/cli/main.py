@@ -14,6 +14,7 @@ from . import (
     dynamics,
     kinematics,
     motion,
+    optimize,
     serve,
     simulate,
     synthesis,
@@ -32,6 +33,7 @@ REGISTRARS = [
     motion.register,
     tolerance.register,
     simulate.register,
+    optimize.register,
 ]
 
 

@@ -17,6 +17,7 @@ in seconds; every motion but ``quintic`` and ``file`` is about the reset pose:
 from __future__ import annotations
 
 import math
+import os
 
 import numpy as np
 
@@ -32,7 +33,13 @@ _FIELDS = {"rest": (1,), "quintic": (2, 3), "circle": (2, 3), "sine": (4,)}
 
 
 def parse_spec(
-    spec: str, design: Design, samples: int | None = None, length_unit="mm"
+    spec: str,
+    design: Design | None,
+    samples: int | None = None,
+    length_unit="mm",
+    *,
+    home=None,
+    folder: str | os.PathLike | None = None,
 ) -> tuple[tr.Trajectory, list[str]]:
     """The trajectory named by ``spec`` and warnings about it.
 
@@ -40,8 +47,15 @@ def parse_spec(
     ----------
     spec : str
         See the module docstring; lengths in ``length_unit``, like the design.
+    design : Design or None
+        Its reset pose is the home pose, and a recording made with other radii is warned
+        about; None when ``home`` is given (a task whose design is yet to be chosen).
     samples : int, optional
         Evenly spaced samples (default ``DEFAULT_SAMPLES``; for a file, its recorded times).
+    home : array (6,), optional
+        The pose the generated motions start from or move about (design unit, radians).
+    folder : path, optional
+        Folder that a relative ``file:`` or ``csv:`` path is relative to.
 
     Returns
     -------
@@ -58,9 +72,10 @@ def parse_spec(
     if kind in ("file", "csv"):
         if not rest:
             raise ValueError(f"bad trajectory {spec!r}: {kind} needs a PATH")
+        path = rest if folder is None else os.path.join(folder, rest)
         if kind == "csv":
-            return _csv(rest, samples, length_unit), []
-        return _recorded(rest, design, samples, length_unit)
+            return _csv(path, samples, length_unit), []
+        return _recorded(path, design, samples, length_unit)
     fields = rest.split(":") if rest else []
     if kind not in _FIELDS:
         raise ValueError(
@@ -73,8 +88,9 @@ def parse_spec(
             f"bad trajectory {spec!r}: {kind} takes {counts} ':'-separated fields, got {len(fields)}"
         )
     n = DEFAULT_SAMPLES if samples is None else samples
+    start = design.reset_pose if home is None else np.asarray(home, dtype=float)
     try:
-        return _generated(kind, fields, design.reset_pose, n), []
+        return _generated(kind, fields, start, n), []
     except ValueError as exc:
         raise ValueError(f"bad trajectory {spec!r}: {exc}") from None
 
@@ -130,8 +146,8 @@ def _recorded(path: str, design: Design, samples: int | None, length_unit):
     poses = record.platform_poses
     poses[:, :3] *= to_unit
     notes = []
-    given = np.array([design.inner_radius, design.outer_radius, design.stroke])
     recorded = np.array([record.inner_radius, record.outer_radius, record.stroke]) * to_unit
+    given = recorded if design is None else [design.inner_radius, design.outer_radius, design.stroke]
     if not np.allclose(given, recorded, rtol=1e-9):
         notes.append(
             f"warning: {path} was recorded with radii {record.inner_radius:g}, "
