@@ -1,0 +1,289 @@
+"""Principal stiffnesses, compliance ellipsoids and the weakest stiffness of the platform.
+
+K mixes N/m, N/rad and N m/rad, so its own eigenvalues mean nothing; the translational
+and rotational parts are separated the way a load separates them:
+
+- **translational**: a force at the platform origin with no moment, the platform free to
+  turn.  The deflection is C_tt f with C = K^-1; the stiffness is its inverse, the Schur
+  complement S_t = K_tt - K_tr K_rr^-1 K_rt (N/m).
+- **rotational**: a pure moment, the origin free to move: S_r = K_rr - K_rt K_tt^-1 K_tr
+  (N m/rad), the inverse of C_rr.
+
+Their eigenvalues are the principal stiffnesses, weakest first, with unit eigenvectors as
+directions; the compliance ellipsoid (the deflections under unit loads of every direction)
+has the semi-axes 1 / stiffness along the same directions.  The Schur complements are
+taken with a pseudo-inverse, so a first-kind singular pose (K singular, the platform
+movable with every actuator locked) gives a zero stiffness along the free motion instead
+of a failure.  Without symmetry (a dead couple) the singular values and right singular
+vectors of S replace the eigenpairs: the ellipsoid is still the image of the unit sphere.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..kinematics.jacobian import SINGULARITY_TOL, constraint_jacobians, singularity
+from ..model.design import Design
+from ..model.pose import as_batch
+from ..model.units import DEFAULT_LENGTH_UNIT, si_design, si_linear
+from .elastic import ActuatorStiffness, PlatformLoad
+from .stiffness import ElasticLegs, over_chunks
+
+#: Eigenvalues of a block below this fraction of the (homogeneous) norm of K count as zero
+#: in the pseudo-inverse: rounding, not stiffness.
+ZERO_TOL = 1e-13
+
+_T, _R = slice(0, 3), slice(3, 6)
+
+
+@dataclass(frozen=True)
+class Compliance:
+    """Principal stiffnesses and compliance ellipsoids (leading N dropped for one pose).
+
+    Attributes
+    ----------
+    translational_stiffness : array (N, 3)
+        N/m, weakest first: the platform origin under a force there, free to turn.
+        Negative where a loaded platform is unstable.
+    translational_directions : array (N, 3, 3)
+        Unit directions as columns, in the order of the stiffnesses.
+    translational_axes : array (N, 3)
+        Semi-axes of the translational compliance ellipsoid, 1 / stiffness (m/N): the
+        deflection under a 1 N force along each direction.
+    rotational_stiffness, rotational_directions, rotational_axes
+        The same for a pure moment, the origin free to move: N m/rad and rad/(N m).
+    """
+
+    translational_stiffness: np.ndarray
+    translational_directions: np.ndarray
+    translational_axes: np.ndarray
+    rotational_stiffness: np.ndarray
+    rotational_directions: np.ndarray
+    rotational_axes: np.ndarray
+
+    @property
+    def min_translational(self) -> np.ndarray:
+        """The weakest translational stiffness (N/m), scalar or (N,)."""
+        return self.translational_stiffness[..., 0]
+
+    @property
+    def min_rotational(self) -> np.ndarray:
+        """The weakest rotational stiffness (N m/rad), scalar or (N,)."""
+        return self.rotational_stiffness[..., 0]
+
+
+def _pinv(block: np.ndarray, floor: np.ndarray, symmetric: bool) -> np.ndarray:
+    """Pseudo-inverses of 3 x 3 blocks, dropping singular values below ``floor`` (N,)."""
+    if symmetric:
+        lam, V = np.linalg.eigh(block)
+        inv = np.where(np.abs(lam) > floor[:, None], 1.0 / np.where(lam == 0, 1.0, lam), 0.0)
+        return np.matmul(V * inv[:, None, :], np.swapaxes(V, 1, 2))
+    U, sv, Vt = np.linalg.svd(block)
+    inv = np.where(sv > floor[:, None], 1.0 / np.where(sv == 0, 1.0, sv), 0.0)
+    return np.matmul(np.swapaxes(Vt, 1, 2) * inv[:, None, :], np.swapaxes(U, 1, 2))
+
+
+def reduced_stiffness(K: np.ndarray, length: float, symmetric: bool = True) -> np.ndarray:
+    """The Schur complements of K (N, 6, 6): (2, N, 3, 3), S_t in N/m then S_r in N m/rad.
+
+    ``length`` (m) weights rotations for the rounding floor of the pseudo-inverses.
+    Non-finite K (a second-kind singularity) gives NaN.
+    """
+    n = len(K)
+    finite = np.all(np.isfinite(K), axis=(1, 2))
+    K = np.where(finite[:, None, None], K, 0.0)
+    h = K.copy()
+    h[:, :, _R] /= length
+    h[:, _R, :] /= length
+    floor = ZERO_TOL * np.sqrt((h.reshape(n, 36) ** 2).sum(axis=1))
+    # Both free blocks in one call: rr (to relax the rotations), then tt.
+    inverse = _pinv(
+        np.concatenate([K[:, _R, _R], K[:, _T, _T]]),
+        np.concatenate([floor * length**2, floor]),
+        symmetric,
+    )
+    S = np.stack([K[:, _T, _T], K[:, _R, _R]])
+    S[0] -= K[:, _T, _R] @ inverse[:n] @ K[:, _R, _T]
+    S[1] -= K[:, _R, _T] @ inverse[n:] @ K[:, _T, _R]
+    S[:, ~finite] = np.nan
+    return S
+
+
+def _principal(S: np.ndarray, symmetric: bool) -> tuple[np.ndarray, np.ndarray]:
+    """Stiffnesses (M, 3), weakest first, and unit directions (M, 3, 3) of S (M, 3, 3)."""
+    bad = ~np.all(np.isfinite(S), axis=(1, 2))
+    S = np.where(bad[:, None, None], 0.0, S)
+    if symmetric:
+        values, vectors = np.linalg.eigh(0.5 * (S + np.swapaxes(S, 1, 2)))
+    else:
+        _, sv, Vt = np.linalg.svd(S)
+        values, vectors = sv[:, ::-1], np.swapaxes(Vt, 1, 2)[:, :, ::-1]
+    values[bad], vectors[bad] = np.nan, np.nan
+    return values, vectors
+
+
+def compliance_from(K, length: float, symmetric: bool | None = None) -> Compliance:
+    """:class:`Compliance` of stiffness matrices K (6, 6) or (N, 6, 6) (SI).
+
+    ``length`` is the characteristic length in m; ``symmetric`` None tests K itself
+    (to 1e-9 of its norm).
+    """
+    arr = np.asarray(K, dtype=float)
+    single = arr.ndim == 2
+    arr = arr[None] if single else arr
+    if symmetric is None:
+        with np.errstate(invalid="ignore"):
+            skew = np.abs(arr - np.swapaxes(arr, 1, 2)).max(initial=0.0)
+            symmetric = not skew > 1e-9 * np.nanmax(np.abs(arr), initial=0.0)
+    n = len(arr)
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        values, vectors = _principal(
+            reduced_stiffness(arr, length, symmetric).reshape(-1, 3, 3), symmetric
+        )
+        axes = 1.0 / values
+    out = []
+    for part in (slice(0, n), slice(n, 2 * n)):
+        out += [values[part], vectors[part], axes[part]]
+    if single:
+        out = [f[0] for f in out]
+    return Compliance(*out)
+
+
+def _second_kind(legs: ElasticLegs, length: float) -> np.ndarray:
+    """True where a motor leg lies on its axis (:func:`hybridpm.singularity`'s test)."""
+    if legs.stewart:
+        return np.zeros(len(legs.length), dtype=bool)
+    return ~(legs.rho.min(axis=1) >= SINGULARITY_TOL * length)
+
+
+def compliance(
+    design: Design,
+    poses,
+    actuators: ActuatorStiffness,
+    load: PlatformLoad | None = None,
+    length_unit=DEFAULT_LENGTH_UNIT,
+    *,
+    stewart: bool = False,
+) -> Compliance:
+    """Principal stiffnesses and compliance ellipsoids at equilibrium poses (6,) or (N, 6).
+
+    Arguments as :func:`hybridpm.analysis.stiffness.stiffness_matrix`.  NaN at a
+    second-kind singularity, where K is infinite (:func:`singular_directions` says along
+    what); zero along the free motion of a first-kind one.
+    """
+    arr, single = as_batch(poses, 6)
+    length = si_design(design, length_unit).characteristic_length
+    symmetric = load is None or load.conservative
+    n = len(arr)
+    fields = [np.empty(shape) for shape in [(n, 3), (n, 3, 3), (n, 3)] * 2]
+
+    def work(rows: slice, K: np.ndarray, legs: ElasticLegs) -> None:
+        K[_second_kind(legs, length)] = np.nan
+        part = compliance_from(K, length, symmetric)
+        for out, value in zip(fields, vars(part).values(), strict=True):
+            out[rows] = value
+
+    over_chunks(design, arr, actuators, load, length_unit, stewart, work)
+    if single:
+        fields = [f[0] for f in fields]
+    return Compliance(*fields)
+
+
+def weakest_stiffness(
+    design: Design,
+    poses,
+    actuators: ActuatorStiffness,
+    load: PlatformLoad | None = None,
+    length_unit=DEFAULT_LENGTH_UNIT,
+    *,
+    stewart: bool = False,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Weakest translational (N/m) and rotational (N m/rad) stiffness at equilibrium poses
+    (6,) or (N, 6): the first entries of :func:`compliance`, without the directions.
+
+    Batched in chunks over every core, keeping no 6 x 6 matrices; ``load`` must be
+    conservative (no dead couple).  Zero along a first-kind singularity's free motion,
+    NaN at a second-kind one.
+    """
+    if load is not None and not load.conservative:
+        raise ValueError("weakest_stiffness takes a conservative load (no dead couple)")
+    arr, single = as_batch(poses, 6)
+    length = si_design(design, length_unit).characteristic_length
+    out = np.empty((2, len(arr)))
+
+    def work(rows: slice, K: np.ndarray, legs: ElasticLegs) -> None:
+        K[_second_kind(legs, length)] = np.nan
+        S = reduced_stiffness(K, length).reshape(-1, 3, 3)
+        bad = ~np.all(np.isfinite(S), axis=(1, 2))
+        values = np.linalg.eigvalsh(np.where(bad[:, None, None], 0.0, S))[:, 0]
+        out[:, rows] = np.where(bad, np.nan, values).reshape(2, -1)
+
+    over_chunks(design, arr, actuators, load, length_unit, stewart, work)
+    return (out[0, 0], out[1, 0]) if single else (out[0], out[1])
+
+
+def min_stiffness(
+    design: Design,
+    poses,
+    motor_stiffness,
+    piston_stiffness,
+    length_unit=DEFAULT_LENGTH_UNIT,
+    *,
+    stewart: bool = False,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Weakest translational (N/m) and rotational (N m/rad) stiffness of the unloaded
+    platform at poses (6,) or (N, 6), an objective for design optimisation.
+
+    ``motor_stiffness`` (N m/rad) and ``piston_stiffness`` (N/m): one or three numbers
+    each.  See :func:`weakest_stiffness`.
+    """
+    actuators = ActuatorStiffness(motor=motor_stiffness, piston=piston_stiffness)
+    return weakest_stiffness(design, poses, actuators, None, length_unit, stewart=stewart)
+
+
+@dataclass(frozen=True)
+class SingularDirections:
+    """What a singular pose does to the stiffness (SI).
+
+    Attributes
+    ----------
+    kind : str
+        "none", "first kind", "second kind" or "combined" (thesis naming).
+    compliant : array (6,) or None
+        First kind and combined: the motion (dp in m, dphi in rad) the platform can make
+        with every actuator locked, scaled to |dp|^2 + (L dphi)^2 = 1 (L the characteristic
+        length): the compliance is infinite along it.
+    rigid : dict
+        Second kind and combined: motor index (0..2) -> the unit force direction n (3,) at
+        its leg's anchor along which the platform cannot move (the leg lies on its axis,
+        so the motor holds any force along n with no torque: infinite stiffness), while the
+        motor itself turns freely.
+    """
+
+    kind: str
+    compliant: np.ndarray | None
+    rigid: dict
+
+
+def singular_directions(
+    design: Design, pose, length_unit=DEFAULT_LENGTH_UNIT, tol: float = SINGULARITY_TOL
+) -> SingularDirections:
+    """The class of one pose (6,) and its directions of infinite compliance or stiffness."""
+    arr, _ = as_batch(pose, 6)
+    kind = str(np.atleast_1d(singularity(design, arr, tol))[0])
+    ds = si_design(design, length_unit)
+    jx, jq = constraint_jacobians(ds, si_linear(arr, length_unit))
+    length = ds.characteristic_length
+    compliant = None
+    if kind in ("first kind", "combined"):
+        h = jx[0].copy()
+        h[:, 3:] /= length
+        y = np.linalg.svd(h)[2][-1]
+        compliant = np.concatenate([y[:3], y[3:] / length])
+    rigid = {}
+    if kind in ("second kind", "combined"):
+        for m in np.flatnonzero(np.abs(jq[0, :3]) < tol * length):
+            rigid[int(m)] = jx[0, m, :3] / np.linalg.norm(jx[0, m, :3])
+    return SingularDirections(kind, compliant, rigid)

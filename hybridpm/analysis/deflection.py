@@ -1,0 +1,180 @@
+"""Deflection of the elastic platform under a static load: linear and exact.
+
+The actuators are commanded to the inverse kinematics of a pose (their springs relax
+there); a load then moves the platform to the pose where the spring tensions balance it.
+The exact equilibrium is found by a batched Newton iteration on the wrench balance
+A(x)^T s(x) = w(x) with its exact tangent (:func:`hybridpm.analysis.stiffness.tangent_stiffness`)
+and steps x = (dp, dphi) applied as t += dp, R = exp([dphi]x) R.  The linear estimate is
+the first-order term of the deflection in the load, K_0^-1 w, with K_0 = A^T diag(k) A the
+unloaded stiffness at the commanded pose; the two differ by O(|w|^2).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..model.design import Design
+from ..model.pose import as_batch, euler_from_matrix, rotation_matrix, wrap_angle
+from ..model.units import DEFAULT_LENGTH_UNIT, length_scale, si_design, si_linear
+from .elastic import ActuatorStiffness, PlatformLoad
+from .stiffness import ElasticLegs, gram, skew, solve_batch, tangent_stiffness
+
+_EYE3 = np.eye(3)
+
+#: Newton steps at most before a pose counts as not converged.
+MAX_ITERATIONS = 30
+
+
+def rotation_from_vector(phi: np.ndarray) -> np.ndarray:
+    """exp([phi]x): rotation matrices (N, 3, 3) of rotation vectors (N, 3) (Rodrigues)."""
+    angle = np.sqrt((phi * phi).sum(axis=1))[:, None, None]
+    S = skew(phi)
+    # sin(a) / a and (1 - cos a) / a^2 = sinc(a / 2)^2 / 2, exact also at a = 0.
+    return (
+        _EYE3
+        + np.sinc(angle / np.pi) * S
+        + 0.5 * np.sinc(angle / (2.0 * np.pi)) ** 2 * np.matmul(S, S)
+    )
+
+
+def rotation_vector(R: np.ndarray) -> np.ndarray:
+    """The rotation vectors (N, 3) of rotation matrices (N, 3, 3) turning less than pi."""
+    v = 0.5 * np.stack(
+        [R[:, 2, 1] - R[:, 1, 2], R[:, 0, 2] - R[:, 2, 0], R[:, 1, 0] - R[:, 0, 1]], axis=1
+    )
+    sine = np.sqrt((v * v).sum(axis=1))
+    angle = np.arctan2(sine, 0.5 * (np.trace(R, axis1=1, axis2=2) - 1.0))
+    ratio = np.where(sine < 1e-12, 1.0, angle / np.where(sine < 1e-12, 1.0, sine))
+    return v * ratio[:, None]
+
+
+@dataclass(frozen=True)
+class Deflection:
+    """The platform's give under a load (leading N dropped for one pose).
+
+    Attributes
+    ----------
+    linear, exact, difference : arrays (N, 6)
+        Deflections (dp in m, dphi in rad, base frame): the linear estimate K_0^-1 w, the
+        exact equilibrium minus the commanded pose, and exact - linear.
+    stiffness : array (N, 6, 6)
+        The tangent stiffness at the loaded equilibrium (as :func:`stiffness_matrix`).
+    converged : array (N,) of bool
+        False where Newton did not settle (NaN then in ``exact``, ``equilibrium``,
+        ``stiffness``): a load beyond what the springs can hold, or a singular pose.
+    iterations : int
+        Newton steps taken by the slowest pose.
+    """
+
+    linear: np.ndarray
+    exact: np.ndarray
+    difference: np.ndarray
+    stiffness: np.ndarray
+    converged: np.ndarray
+    iterations: int
+    _position: np.ndarray  # (N, 3) loaded positions, design unit
+    _rotation: np.ndarray  # (N, 3, 3)
+
+    @property
+    def equilibrium(self) -> np.ndarray:
+        """The loaded poses (N, 6) or (6,) (design length unit, radians)."""
+        pose = np.concatenate([self._position, euler_from_matrix(self._rotation)], axis=-1)
+        return np.where(self.converged[..., None], pose, np.nan)
+
+
+def _state(design_si, t, R, q0, k, stewart):
+    legs = ElasticLegs(design_si, t, R, stewart=stewart)
+    dq = legs.coordinates - q0
+    if not stewart:
+        dq[:, :3] = wrap_angle(dq[:, :3])
+    return legs, k * dq
+
+
+def _newton(ds, t, R, q0, k, load, stewart, tol, scale):
+    """Newton on the wrench balance from (t, R), updated in place.
+
+    A Newton step of size h leaves an error of about h^2 / scale, so a pose has converged
+    after a step below tol * scale, or below sqrt(tol) * scale with a fresh tangent; the
+    tangent is refreshed while some step exceeds sqrt(tol) * scale and reused for the
+    small corrections after that.  Returns the last tangent (N, 6, 6), the converged flags
+    (N,) and the number of steps.
+    """
+    n = len(t)
+    stiffness = np.full((n, 6, 6), np.nan)
+    converged = np.zeros(n, dtype=bool)
+    active = np.arange(n)
+    refresh, iterations = True, 0
+    while iterations < MAX_ITERATIONS:
+        iterations += 1
+        # Plain slices while every pose is still active (the usual case): no copies.
+        rows = slice(None) if len(active) == n else active
+        legs, s = _state(ds, t[rows], R[rows], q0[rows], k[rows], stewart)
+        residual = np.matmul(s[:, None, :], legs.rows)[:, 0] - load.wrench(R[rows])
+        if refresh:
+            stiffness[rows] = tangent_stiffness(legs, k[rows], s, load, R[rows])
+        step = solve_batch(stiffness[rows], residual)
+        t[rows] -= step[:, :3]
+        R[rows] = rotation_from_vector(-step[:, 3:]) @ R[rows]
+        size = np.sqrt((step[:, :3] ** 2).sum(axis=1)) + scale * np.sqrt(
+            (step[:, 3:] ** 2).sum(axis=1)
+        )
+        done = size <= (np.sqrt(tol) if refresh else tol) * scale
+        converged[active[done]] = True
+        going = ~done & np.isfinite(size)
+        active = active[going]
+        if not len(active):
+            break
+        refresh = bool(np.any(size[going] > np.sqrt(tol) * scale))
+    stiffness[~converged] = np.nan
+    return stiffness, converged, iterations
+
+
+def deflection(
+    design: Design,
+    poses,
+    actuators: ActuatorStiffness,
+    load: PlatformLoad,
+    length_unit=DEFAULT_LENGTH_UNIT,
+    *,
+    stewart: bool = False,
+    tol: float = 1e-12,
+) -> Deflection:
+    """Deflection of the platform from commanded poses (6,) or (N, 6) under ``load``.
+
+    Parameters
+    ----------
+    poses : array (6,) or (N, 6)
+        The commanded poses (design unit, radians): the actuators' springs relax there.
+    actuators : ActuatorStiffness
+        A piston stiffness E A / L takes L at the commanded pose.
+    load : PlatformLoad
+    tol : float
+        Relative accuracy: Newton stops when the remaining error is below about ``tol``
+        times the characteristic length (position plus that length times the angle); the
+        reported stiffness is the tangent at the last iterate, within about sqrt(tol) of
+        the equilibrium.
+    """
+    arr, single = as_batch(poses, 6)
+    ds = si_design(design, length_unit)
+    ps = si_linear(arr, length_unit)
+    scale = ds.characteristic_length
+    t0, R0 = ps[:, :3], rotation_matrix(ps)
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        legs0 = ElasticLegs(ds, t0, R0, stewart=stewart)
+        k = actuators.values(legs0.length, stewart=stewart)
+        linear = solve_batch(gram(legs0.rows, k), load.wrench(R0))
+        # Newton starts from the linear estimate, whose error is already O(|w|^2).
+        t = t0 + linear[:, :3]
+        R = rotation_from_vector(linear[:, 3:]) @ R0
+        stiffness, converged, iterations = _newton(
+            ds, t, R, legs0.coordinates, k, load, stewart, tol, scale
+        )
+        exact = np.concatenate([t - t0, rotation_vector(R @ np.swapaxes(R0, 1, 2))], axis=1)
+    exact[~converged] = np.nan
+    out = [linear, exact, exact - linear, stiffness, converged]
+    position = t / length_scale(length_unit)
+    if single:
+        out, position, R = [f[0] for f in out], position[0], R[0]
+    return Deflection(*out, iterations=iterations, _position=position, _rotation=R)
