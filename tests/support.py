@@ -6,7 +6,7 @@ import numpy as np
 from hypothesis import assume
 from hypothesis import strategies as st
 
-from hybridpm import Design, conditioning, reachability
+from hybridpm import Design, conditioning, constraint_jacobians, reachability
 from hybridpm.model.design import LegGeometry
 from hybridpm.model.legs import RADIAL_AXES
 
@@ -66,3 +66,20 @@ def perturbed(design: Design, seed: int, size: float = 0.01, offsets: bool = Tru
             ),
         )
     )
+
+
+def first_kind_pose(design: Design = DEFAULT) -> np.ndarray:
+    """A first-kind singular pose: the yaw at the reset height where det J_x changes sign
+    (the first sign change from yaw 0), bisected to rounding."""
+
+    def det(yaw):
+        return np.linalg.det(constraint_jacobians(design, [0, 0, design.stroke, 0, 0, yaw])[0])
+
+    yaws = np.linspace(0.0, np.pi, 181)
+    signs = np.sign([det(y) for y in yaws])
+    k = np.flatnonzero(signs[:-1] != signs[1:])[0]
+    lo, hi = yaws[k], yaws[k + 1]
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if np.sign(det(mid)) == np.sign(det(lo)) else (lo, mid)
+    return np.array([0.0, 0.0, design.stroke, 0.0, 0.0, 0.5 * (lo + hi)])

@@ -260,6 +260,8 @@ class SingularDirections:
         its leg's anchor along which the platform cannot move (the leg lies on its axis,
         so the motor holds any force along n with no torque: infinite stiffness), while the
         motor itself turns freely.
+
+    At a degenerate pose (a leg of zero length) only ``kind`` is given.
     """
 
     kind: str
@@ -272,18 +274,21 @@ def singular_directions(
 ) -> SingularDirections:
     """The class of one pose (6,) and its directions of infinite compliance or stiffness."""
     arr, _ = as_batch(pose, 6)
-    kind = str(np.atleast_1d(singularity(design, arr, tol))[0])
     ds = si_design(design, length_unit)
-    jx, jq = constraint_jacobians(ds, si_linear(arr, length_unit))
     length = ds.characteristic_length
+    # A degenerate pose (a leg of zero length) has no finite Jacobian: its class only.
+    with np.errstate(invalid="ignore", divide="ignore"):
+        kind = str(np.atleast_1d(singularity(design, arr, tol))[0])
+        jx, jq = constraint_jacobians(ds, si_linear(arr, length_unit))
+    finite = bool(np.all(np.isfinite(jx)) and np.all(np.isfinite(jq)))
     compliant = None
-    if kind in ("first kind", "combined"):
+    if kind in ("first kind", "combined") and finite:
         h = jx[0].copy()
         h[:, 3:] /= length
         y = np.linalg.svd(h)[2][-1]
         compliant = np.concatenate([y[:3], y[3:] / length])
     rigid = {}
-    if kind in ("second kind", "combined"):
+    if kind in ("second kind", "combined") and finite:
         for m in np.flatnonzero(np.abs(jq[0, :3]) < tol * length):
             rigid[int(m)] = jx[0, m, :3] / np.linalg.norm(jx[0, m, :3])
     return SingularDirections(kind, compliant, rigid)

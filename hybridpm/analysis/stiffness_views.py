@@ -20,6 +20,7 @@ from .deflection import deflection
 from .elastic import ActuatorStiffness, PlatformLoad
 from .inputs import orientation_arg
 from .reachable import reachable_grid
+from .stiffness import stiffness_matrix
 from .workspace import search_box
 
 #: Most grid nodes of one stiffness map: beyond it a ValueError, not a MemoryError.
@@ -37,14 +38,17 @@ class StiffnessReadout:
         unloaded); NaN at a second-kind singularity, 0 along a first-kind one.
     compliance : Compliance
         Principal stiffnesses, directions and compliance-ellipsoid semi-axes (one pose).
+    stiffness : array (6, 6)
+        K at the loaded equilibrium (:func:`hybridpm.analysis.stiffness.stiffness_matrix`).
     deflection, deflection_linear : arrays (6,)
         Exact and linear deflection (dp in m, dphi in rad); zeros when unloaded, NaN when
-        the load cannot be held.
+        the exact one is not found (a singular pose).
     """
 
     min_translational: float
     min_rotational: float
     compliance: Compliance
+    stiffness: np.ndarray
     deflection: np.ndarray
     deflection_linear: np.ndarray
 
@@ -63,15 +67,16 @@ def stiffness_readout(
     if pose.shape != (6,):
         raise ValueError(f"pose must have shape (6,), got {pose.shape}")
     if load is None or load.is_zero:
+        K = stiffness_matrix(design, pose, actuators, None, length_unit, stewart=stewart)
         part = compliance(design, pose, actuators, None, length_unit, stewart=stewart)
         exact = linear = np.zeros(6)
     else:
         d = deflection(design, pose, actuators, load, length_unit, stewart=stewart)
         length = si_design(design, length_unit).characteristic_length
-        part = compliance_from(d.stiffness, length, load.conservative)
-        exact, linear = d.exact, d.linear
+        K, exact, linear = d.stiffness, d.exact, d.linear
+        part = compliance_from(K, length, load.conservative)
     return StiffnessReadout(
-        float(part.min_translational), float(part.min_rotational), part, exact, linear
+        float(part.min_translational), float(part.min_rotational), part, K, exact, linear
     )
 
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from . import dynamics, kinematics, serve, synthesis, workspace
+from . import dynamics, kinematics, serve, stiffness, synthesis, workspace
 from .common import Parser, UsageError
 
 REGISTRARS = [
@@ -18,6 +18,7 @@ REGISTRARS = [
     synthesis.register,
     dynamics.register,
     workspace.register,
+    stiffness.register,
 ]
 
 
