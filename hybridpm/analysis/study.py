@@ -1,5 +1,5 @@
-"""Design studies: the workspace, accuracy and dexterity figures of designs over a grid of
-inner and outer radii (thesis chapter 6), computed in parallel."""
+"""Design studies: the workspace, accuracy, dexterity and stiffness figures of designs over a
+grid of inner and outer radii (thesis chapter 6), computed in parallel."""
 
 from __future__ import annotations
 
@@ -12,7 +12,10 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 import numpy as np
 
 from ..model.design import Design
+from ..model.units import DEFAULT_LENGTH_UNIT
 from .accuracy import DEFAULT_MOTOR_SIGMA, DEFAULT_PISTON_SIGMA, dexterity, error_ellipsoid
+from .compliance import min_stiffness
+from .elastic import DEFAULT_MOTOR_STIFFNESS, DEFAULT_PISTON_STIFFNESS
 from .inputs import Progress, count_arg
 from .orientation import orientation_workspace
 from .workspace import constant_orientation_workspace
@@ -38,6 +41,10 @@ STUDY_COLUMNS = (
     "motor_orientation_error_deg",
     "dexterity_reset",
     "dexterity_mean",
+    "translational_stiffness_reset",
+    "rotational_stiffness_reset",
+    "translational_stiffness_min",
+    "rotational_stiffness_min",
 )
 
 
@@ -49,6 +56,9 @@ def study_design(
     leg_radius: float | None = None,
     *,
     stewart: bool = False,
+    motor_stiffness: float = DEFAULT_MOTOR_STIFFNESS,
+    piston_stiffness: float = DEFAULT_PISTON_STIFFNESS,
+    length_unit=DEFAULT_LENGTH_UNIT,
 ) -> dict:
     """The design-study figures of one design, keyed by ``STUDY_COLUMNS``.
 
@@ -58,7 +68,12 @@ def study_design(
     at the reset pose the 1-sigma errors (largest semi-axes) caused by the pistons alone
     and by the motors alone (inf where the Jacobian is singular, NaN for the motors of a
     Stewart platform); dexterity at the reset
-    pose and its mean over the reachable grid nodes at orientation 0.
+    pose and its mean over the reachable grid nodes at orientation 0; the weakest
+    translational (N/m) and rotational (N m/rad) stiffness of the unloaded platform at the
+    reset pose and the smallest of them over the reachable grid nodes at orientation 0,
+    with actuators of ``motor_stiffness`` (N m/rad) and ``piston_stiffness`` (N/m)
+    (:func:`hybridpm.analysis.compliance.min_stiffness`; the design's lengths in
+    ``length_unit``, mm by default).
     """
     opts = {"leg_radius": leg_radius, "stewart": stewart}
     ws = constant_orientation_workspace(design, resolution=resolution, **opts)
@@ -77,6 +92,13 @@ def study_design(
             errors += [math.inf, math.inf]
     poses = ws.poses()
     dex = dexterity(design, poses, stewart=stewart) if len(poses) else np.array([np.nan])
+    springs = (motor_stiffness, piston_stiffness, length_unit)
+    stiffness = [float(v) for v in min_stiffness(design, reset, *springs, stewart=stewart)]
+    if len(poses):
+        weakest = min_stiffness(design, poses, *springs, stewart=stewart)
+        stiffness += [float(np.min(v)) for v in weakest]
+    else:
+        stiffness += [math.nan, math.nan]
     deg = math.degrees
     yr = ow.yaw_range
     values = [
@@ -94,6 +116,7 @@ def study_design(
         *errors,
         float(dexterity(design, reset, stewart=stewart)),
         float(np.mean(dex)),
+        *stiffness,
     ]
     return dict(zip(STUDY_COLUMNS, values, strict=True))
 

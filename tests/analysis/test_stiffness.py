@@ -30,7 +30,11 @@ from hybridpm.analysis.stiffness_views import (
     stiffness_map,
     stiffness_readout,
 )
+from hybridpm.analysis.study import study_design
+from hybridpm.analysis.workspace import constant_orientation_workspace
 from hybridpm.dynamics import MassProperties
+from hybridpm.dynamics.statics import gravity_wrench
+from hybridpm.dynamics.statics import load_wrench as statics_load_wrench
 from hybridpm.model.pose import euler_from_matrix, rotation_matrix
 
 MM = 1e-3
@@ -571,3 +575,27 @@ def test_bad_input_names_the_field():
         stiffness_matrix(DEFAULT, np.zeros(5), STIFF)
     with pytest.raises(ValueError, match="pose"):
         stiffness_readout(DEFAULT, np.zeros((2, 6)), STIFF)
+
+
+def test_design_study_columns_hold_the_weakest_stiffnesses():
+    row = study_design(DEFAULT, resolution=6, motor_stiffness=4e8, piston_stiffness=1e8)
+    c = compliance(DEFAULT, DEFAULT.reset_pose, STIFF)
+    assert row["translational_stiffness_reset"] == pytest.approx(float(c.min_translational))
+    assert row["rotational_stiffness_reset"] == pytest.approx(float(c.min_rotational))
+    ws = constant_orientation_workspace(DEFAULT, resolution=6)
+    t, r = min_stiffness(DEFAULT, ws.poses(), 4e8, 1e8)
+    assert row["translational_stiffness_min"] == pytest.approx(t.min())
+    assert row["rotational_stiffness_min"] == pytest.approx(r.min())
+    assert row["translational_stiffness_min"] <= row["translational_stiffness_reset"]
+
+
+def test_platform_loads_have_the_wrenches_of_the_statics_module():
+    poses = random_poses(DEFAULT, 5, seed=21)
+    R = rotation_matrix(poses)
+    mass = MassProperties.uniform(120.0, 1.5, payload=30.0, payload_com=[0.1, -0.2, 0.3])
+    np.testing.assert_allclose(PlatformLoad.weight(mass).wrench(R), gravity_wrench(mass, poses))
+    force, point = np.array([10.0, -20.0, 30.0]), np.array([100.0, 50.0, 300.0])
+    tool = PlatformLoad.force(force, point * MM) + PlatformLoad(couple=(1.0, 2.0, 3.0))
+    expected = statics_load_wrench(poses, force, point, moment=(1.0, 2.0, 3.0))
+    np.testing.assert_allclose(tool.wrench(R), expected, atol=1e-12)
+    assert PlatformLoad.weight(MassProperties()).is_zero and not tool.conservative
