@@ -29,11 +29,13 @@ from ..model.design import Design
 from ..model.pose import as_batch
 from ..model.units import DEFAULT_LENGTH_UNIT, si_design, si_linear
 from .elastic import ActuatorStiffness, PlatformLoad
-from .stiffness import ElasticLegs, over_chunks
+from .stiffness import over_chunks
+from .stiffness_kernel import SMALL_BATCH, ElasticLegs, inverse3, symmetric_eigenvalues3
 
-#: Eigenvalues of a block below this fraction of the (homogeneous) norm of K count as zero
-#: in the pseudo-inverse: rounding, not stiffness.
-ZERO_TOL = 1e-13
+#: Floor added to the diagonal of a block before inverting it, as a fraction of the
+#: (homogeneous) norm of K: the rounding level, so that it changes nothing but the inverse
+#: of a singular block, which it turns into a pseudo-inverse.
+ZERO_TOL = 1e-15
 
 _T, _R = slice(0, 3), slice(3, 6)
 
@@ -44,6 +46,8 @@ class Compliance:
 
     Attributes
     ----------
+    stiffness : array (N, 6, 6)
+        The stiffness matrix K they come from (SI).
     translational_stiffness : array (N, 3)
         N/m, weakest first: the platform origin under a force there, free to turn.
         Negative where a loaded platform is unstable.
@@ -56,6 +60,7 @@ class Compliance:
         The same for a pure moment, the origin free to move: N m/rad and rad/(N m).
     """
 
+    stiffness: np.ndarray
     translational_stiffness: np.ndarray
     translational_directions: np.ndarray
     translational_axes: np.ndarray
@@ -74,40 +79,33 @@ class Compliance:
         return self.rotational_stiffness[..., 0]
 
 
-def _pinv(block: np.ndarray, floor: np.ndarray, symmetric: bool) -> np.ndarray:
-    """Pseudo-inverses of 3 x 3 blocks, dropping singular values below ``floor`` (N,)."""
-    if symmetric:
-        lam, V = np.linalg.eigh(block)
-        inv = np.where(np.abs(lam) > floor[:, None], 1.0 / np.where(lam == 0, 1.0, lam), 0.0)
-        return np.matmul(V * inv[:, None, :], np.swapaxes(V, 1, 2))
-    U, sv, Vt = np.linalg.svd(block)
-    inv = np.where(sv > floor[:, None], 1.0 / np.where(sv == 0, 1.0, sv), 0.0)
-    return np.matmul(np.swapaxes(Vt, 1, 2) * inv[:, None, :], np.swapaxes(U, 1, 2))
+def reduced_stiffness(K: np.ndarray, length: float) -> np.ndarray:
+    """The Schur complements of K (6, 6, n): (2, 3, 3, n), S_t in N/m then S_r in N m/rad.
 
-
-def reduced_stiffness(K: np.ndarray, length: float, symmetric: bool = True) -> np.ndarray:
-    """The Schur complements of K (N, 6, 6): (2, N, 3, 3), S_t in N/m then S_r in N m/rad.
-
-    ``length`` (m) weights rotations for the rounding floor of the pseudo-inverses.
-    Non-finite K (a second-kind singularity) gives NaN.
+    ``length`` (m) weights rotations for the rounding floor of the inverses.  Non-finite K
+    (a second-kind singularity) gives NaN.  Below ``SMALL_BATCH`` poses by LAPACK, as the
+    inverses of the diagonal blocks of (K + floor)^-1 (the same complements).
     """
-    n = len(K)
-    finite = np.all(np.isfinite(K), axis=(1, 2))
-    K = np.where(finite[:, None, None], K, 0.0)
-    h = K.copy()
-    h[:, :, _R] /= length
-    h[:, _R, :] /= length
-    floor = ZERO_TOL * np.sqrt((h.reshape(n, 36) ** 2).sum(axis=1))
-    # Both free blocks in one call: rr (to relax the rotations), then tt.
-    inverse = _pinv(
-        np.concatenate([K[:, _R, _R], K[:, _T, _T]]),
-        np.concatenate([floor * length**2, floor]),
-        symmetric,
-    )
-    S = np.stack([K[:, _T, _T], K[:, _R, _R]])
-    S[0] -= K[:, _T, _R] @ inverse[:n] @ K[:, _R, _T]
-    S[1] -= K[:, _R, _T] @ inverse[n:] @ K[:, _T, _R]
-    S[:, ~finite] = np.nan
+    n = K.shape[2]
+    finite = np.all(np.isfinite(K), axis=(0, 1))
+    K = np.where(finite, K, 0.0)
+    tt, tr, rt, rr = K[_T, _T], K[_T, _R], K[_R, _T], K[_R, _R]
+    weight = np.array([1.0] * 3 + [length] * 3)
+    norm = np.sqrt(((K / np.outer(weight, weight)[:, :, None]) ** 2).sum(axis=(0, 1)))
+    # Masked (non-finite) matrices are zero here: any floor keeps their inverses finite.
+    floor = np.where(finite, ZERO_TOL * norm, 1.0)
+    if n < SMALL_BATCH:
+        scale = np.diag(weight**2)[:, :, None]
+        C = np.linalg.inv((K + floor * scale).transpose(2, 0, 1))
+        blocks = np.concatenate([C[:, _T, _T], C[:, _R, _R]])
+        S = np.linalg.inv(blocks).reshape(2, n, 3, 3).transpose(0, 2, 3, 1)
+    else:
+        S = np.stack([tt, rr])
+        inner = np.einsum("abn,bcn->acn", tr, inverse3(rr, floor * length**2))
+        S[0] -= np.einsum("abn,bcn->acn", inner, rt)
+        inner = np.einsum("abn,bcn->acn", rt, inverse3(tt, floor))
+        S[1] -= np.einsum("abn,bcn->acn", inner, tr)
+    S[..., ~finite] = np.nan
     return S
 
 
@@ -124,38 +122,33 @@ def _principal(S: np.ndarray, symmetric: bool) -> tuple[np.ndarray, np.ndarray]:
     return values, vectors
 
 
-def compliance_from(K, length: float, symmetric: bool | None = None) -> Compliance:
+def compliance_from(K, length: float, symmetric: bool | None = None, infinite=None) -> Compliance:
     """:class:`Compliance` of stiffness matrices K (6, 6) or (N, 6, 6) (SI).
 
     ``length`` is the characteristic length in m; ``symmetric`` None tests K itself
-    (to 1e-9 of its norm).
+    (to 1e-9 of its norm); ``infinite`` (N,) marks matrices to take as infinite (NaN
+    principal values), as non-finite ones are.
     """
     arr = np.asarray(K, dtype=float)
     single = arr.ndim == 2
     arr = arr[None] if single else arr
+    if infinite is not None:
+        arr = np.where(np.asarray(infinite)[:, None, None], np.nan, arr)
     if symmetric is None:
         with np.errstate(invalid="ignore"):
             skew = np.abs(arr - np.swapaxes(arr, 1, 2)).max(initial=0.0)
             symmetric = not skew > 1e-9 * np.nanmax(np.abs(arr), initial=0.0)
     n = len(arr)
     with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
-        values, vectors = _principal(
-            reduced_stiffness(arr, length, symmetric).reshape(-1, 3, 3), symmetric
-        )
+        S = reduced_stiffness(arr.transpose(1, 2, 0), length)
+        values, vectors = _principal(S.transpose(0, 3, 1, 2).reshape(2 * n, 3, 3), symmetric)
         axes = 1.0 / values
-    out = []
+    out = [np.asarray(K, dtype=float).reshape(arr.shape)]
     for part in (slice(0, n), slice(n, 2 * n)):
         out += [values[part], vectors[part], axes[part]]
     if single:
         out = [f[0] for f in out]
     return Compliance(*out)
-
-
-def _second_kind(legs: ElasticLegs, length: float) -> np.ndarray:
-    """True where a motor leg lies on its axis (:func:`hybridpm.singularity`'s test)."""
-    if legs.stewart:
-        return np.zeros(len(legs.length), dtype=bool)
-    return ~(legs.rho.min(axis=1) >= SINGULARITY_TOL * length)
 
 
 def compliance(
@@ -177,11 +170,10 @@ def compliance(
     length = si_design(design, length_unit).characteristic_length
     symmetric = load is None or load.conservative
     n = len(arr)
-    fields = [np.empty(shape) for shape in [(n, 3), (n, 3, 3), (n, 3)] * 2]
+    fields = [np.empty(shape) for shape in [(n, 6, 6)] + [(n, 3), (n, 3, 3), (n, 3)] * 2]
 
     def work(rows: slice, K: np.ndarray, legs: ElasticLegs) -> None:
-        K[_second_kind(legs, length)] = np.nan
-        part = compliance_from(K, length, symmetric)
+        part = compliance_from(K.transpose(2, 0, 1), length, symmetric, legs.second_kind(length))
         for out, value in zip(fields, vars(part).values(), strict=True):
             out[rows] = value
 
@@ -214,11 +206,9 @@ def weakest_stiffness(
     out = np.empty((2, len(arr)))
 
     def work(rows: slice, K: np.ndarray, legs: ElasticLegs) -> None:
-        K[_second_kind(legs, length)] = np.nan
-        S = reduced_stiffness(K, length).reshape(-1, 3, 3)
-        bad = ~np.all(np.isfinite(S), axis=(1, 2))
-        values = np.linalg.eigvalsh(np.where(bad[:, None, None], 0.0, S))[:, 0]
-        out[:, rows] = np.where(bad, np.nan, values).reshape(2, -1)
+        K[..., legs.second_kind(length)] = np.nan
+        S = reduced_stiffness(K, length).transpose(1, 2, 0, 3).reshape(3, 3, -1)
+        out[:, rows] = symmetric_eigenvalues3(0.5 * (S + S.transpose(1, 0, 2)))[0].reshape(2, -1)
 
     over_chunks(design, arr, actuators, load, length_unit, stewart, work)
     return (out[0, 0], out[1, 0]) if single else (out[0], out[1])

@@ -19,7 +19,7 @@ from ..model.design import Design
 from ..model.pose import as_batch, euler_from_matrix, rotation_matrix, wrap_angle
 from ..model.units import DEFAULT_LENGTH_UNIT, length_scale, si_design, si_linear
 from .elastic import ActuatorStiffness, PlatformLoad
-from .stiffness import ElasticLegs, gram, skew, solve_batch, tangent_stiffness
+from .stiffness_kernel import ElasticLegs, gram, solve_batch, spd_solve, tangent_stiffness
 
 _EYE3 = np.eye(3)
 
@@ -29,14 +29,18 @@ MAX_ITERATIONS = 30
 
 def rotation_from_vector(phi: np.ndarray) -> np.ndarray:
     """exp([phi]x): rotation matrices (N, 3, 3) of rotation vectors (N, 3) (Rodrigues)."""
-    angle = np.sqrt((phi * phi).sum(axis=1))[:, None, None]
-    S = skew(phi)
-    # sin(a) / a and (1 - cos a) / a^2 = sinc(a / 2)^2 / 2, exact also at a = 0.
-    return (
-        _EYE3
-        + np.sinc(angle / np.pi) * S
-        + 0.5 * np.sinc(angle / (2.0 * np.pi)) ** 2 * np.matmul(S, S)
-    )
+    angle2 = (phi * phi).sum(axis=1)
+    angle = np.sqrt(angle2)
+    small = angle < 1e-4
+    safe = np.where(small, 1.0, angle)
+    # Series below 1e-4 rad, where the closed forms lose digits.
+    a = np.where(small, 1.0 - angle2 / 6.0, np.sin(safe) / safe)
+    b = np.where(small, 0.5 - angle2 / 24.0, (1.0 - np.cos(safe)) / (safe * safe))
+    S = np.zeros((len(phi), 3, 3))
+    x, y, z = phi.T
+    S[:, 0, 1], S[:, 0, 2], S[:, 1, 2] = -z, y, -x
+    S[:, 1, 0], S[:, 2, 0], S[:, 2, 1] = z, -y, x
+    return _EYE3 + a[:, None, None] * S + b[:, None, None] * np.matmul(S, S)
 
 
 def rotation_vector(R: np.ndarray) -> np.ndarray:
@@ -62,8 +66,9 @@ class Deflection:
     stiffness : array (N, 6, 6)
         The tangent stiffness at the loaded equilibrium (as :func:`stiffness_matrix`).
     converged : array (N,) of bool
-        False where Newton did not settle (NaN then in ``exact``, ``equilibrium``,
-        ``stiffness``): a load beyond what the springs can hold, or a singular pose.
+        False at a singular pose (any class, as :func:`hybridpm.singularity` finds it:
+        NaN in every field) and where Newton did not settle (NaN in ``exact``,
+        ``equilibrium`` and ``stiffness``).
     iterations : int
         Newton steps taken by the slowest pose.
     """
@@ -85,15 +90,16 @@ class Deflection:
 
 
 def _state(design_si, t, R, q0, k, stewart):
+    """The legs at (t, R) and their spring tensions (6, n) for rest coordinates q0 (6, n)."""
     legs = ElasticLegs(design_si, t, R, stewart=stewart)
     dq = legs.coordinates - q0
     if not stewart:
-        dq[:, :3] = wrap_angle(dq[:, :3])
+        dq[:3] = wrap_angle(dq[:3])
     return legs, k * dq
 
 
 def _newton(ds, t, R, q0, k, load, stewart, tol, scale):
-    """Newton on the wrench balance from (t, R), updated in place.
+    """Newton on the wrench balance from (t, R), updated in place; q0 and k are (6, n).
 
     A Newton step of size h leaves an error of about h^2 / scale, so a pose has converged
     after a step below tol * scale, or below sqrt(tol) * scale with a fresh tangent; the
@@ -110,10 +116,11 @@ def _newton(ds, t, R, q0, k, load, stewart, tol, scale):
         iterations += 1
         # Plain slices while every pose is still active (the usual case): no copies.
         rows = slice(None) if len(active) == n else active
-        legs, s = _state(ds, t[rows], R[rows], q0[rows], k[rows], stewart)
-        residual = np.matmul(s[:, None, :], legs.rows)[:, 0] - load.wrench(R[rows])
+        legs, s = _state(ds, t[rows], R[rows], q0[:, rows], k[:, rows], stewart)
+        residual = legs.wrench_of(s).T - load.wrench(R[rows])
         if refresh:
-            stiffness[rows] = tangent_stiffness(legs, k[rows], s, load, R[rows])
+            K = tangent_stiffness(legs, k[:, rows], s, load, R[rows])
+            stiffness[rows] = K.transpose(2, 0, 1)
         step = solve_batch(stiffness[rows], residual)
         t[rows] -= step[:, :3]
         R[rows] = rotation_from_vector(-step[:, 3:]) @ R[rows]
@@ -163,8 +170,12 @@ def deflection(
     t0, R0 = ps[:, :3], rotation_matrix(ps)
     with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
         legs0 = ElasticLegs(ds, t0, R0, stewart=stewart)
-        k = actuators.values(legs0.length, stewart=stewart)
-        linear = solve_batch(gram(legs0.rows, k), load.wrench(R0))
+        k = actuators.values(legs0.length.T, stewart=stewart).T
+        linear, det = spd_solve(gram(legs0.rows, k), load.wrench(R0).T)
+        linear = linear.T
+        # No deflection at a singular pose: infinite along a locked motion (first kind),
+        # an infinite stiffness the tangent cannot hold (second kind).
+        linear[legs0.first_kind(k, det, scale) | legs0.second_kind(scale)] = np.nan
         # Newton starts from the linear estimate, whose error is already O(|w|^2).
         t = t0 + linear[:, :3]
         R = rotation_from_vector(linear[:, 3:]) @ R0

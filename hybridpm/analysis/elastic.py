@@ -69,7 +69,7 @@ class ActuatorStiffness:
         return cls(motor=motor, piston_rigidity=rigidity)
 
     def values(self, lengths: np.ndarray, *, stewart: bool = False) -> np.ndarray:
-        """Spring constants (N, 6) in actuator order for leg lengths (N, 6) in m.
+        """Spring constants (..., 6) in actuator order for leg lengths (..., 6) in m.
 
         For the Stewart counterpart all six legs are pistons; a motor leg takes the piston
         stiffness of its branch (legs 1 and 2 share branch 1, and so on).
@@ -77,10 +77,10 @@ class ActuatorStiffness:
         piston = self.piston if self.piston is not None else self.piston_rigidity
         first = piston if stewart else self.motor
         k = np.empty(lengths.shape)
-        k[:, :3], k[:, 3:] = first, piston
+        k[..., :3], k[..., 3:] = first, piston
         if self.piston_rigidity is not None:
             legs = slice(0, 6) if stewart else slice(3, 6)
-            k[:, legs] /= lengths[:, legs]
+            k[..., legs] /= lengths[..., legs]
         return k
 
 

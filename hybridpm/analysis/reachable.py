@@ -227,7 +227,9 @@ def reachable_grid(
     lim = _Bounds(design, radius)
     # Leg components at every coordinate, (6, n_k): the constant part plus the coordinate,
     # as in _leg_components.
-    comp = [c + coords[k][None, :] for k, c in enumerate(leg_components(design, R, np.zeros((1, 3))))]
+    comp = [
+        c + coords[k][None, :] for k, c in enumerate(leg_components(design, R, np.zeros((1, 3))))
+    ]
     sq = [c * c for c in comp]
     ok = np.empty(shape, dtype=bool)
     rows = max(1, CHUNK * 8 // max(1, shape[1] * shape[2]))

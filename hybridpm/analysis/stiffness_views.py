@@ -20,7 +20,6 @@ from .deflection import deflection
 from .elastic import ActuatorStiffness, PlatformLoad
 from .inputs import orientation_arg
 from .reachable import reachable_grid
-from .stiffness import stiffness_matrix
 from .workspace import search_box
 
 #: Most grid nodes of one stiffness map: beyond it a ValueError, not a MemoryError.
@@ -67,9 +66,8 @@ def stiffness_readout(
     if pose.shape != (6,):
         raise ValueError(f"pose must have shape (6,), got {pose.shape}")
     if load is None or load.is_zero:
-        K = stiffness_matrix(design, pose, actuators, None, length_unit, stewart=stewart)
         part = compliance(design, pose, actuators, None, length_unit, stewart=stewart)
-        exact = linear = np.zeros(6)
+        K, exact, linear = part.stiffness, np.zeros(6), np.zeros(6)
     else:
         d = deflection(design, pose, actuators, load, length_unit, stewart=stewart)
         length = si_design(design, length_unit).characteristic_length

@@ -457,7 +457,8 @@ def test_stewart_stiffness_is_jt_k_j_of_the_stewart_jacobian():
     # (parallel) legs and the turn about them cost nothing.
     c = compliance(DEFAULT, DEFAULT.reset_pose, STIFF, stewart=True)
     assert (
-        np.abs(c.translational_stiffness[:2]).max() < 1e-6 and abs(c.rotational_stiffness[0]) < 1e-6
+        np.abs(c.translational_stiffness[:2]).max() < 1e-12 * c.translational_stiffness[2]
+        and abs(c.rotational_stiffness[0]) < 1e-12 * c.rotational_stiffness[2]
     )
     assert abs(c.rotational_directions[2, 0]) == pytest.approx(1.0)
 
