@@ -30,6 +30,28 @@ def add_design_arguments(parser: argparse.ArgumentParser, stroke_required: bool 
     parser.add_argument("--stroke", type=float, required=stroke_required, default=None, metavar="S")
 
 
+def add_length_unit_argument(parser: argparse.ArgumentParser) -> None:
+    """``--length-unit`` (mm, cm or m): the unit of the design lengths, mm by default."""
+    parser.add_argument(
+        "--length-unit",
+        default="mm",
+        choices=("mm", "cm", "m"),
+        help="unit of the design lengths (default mm)",
+    )
+
+
+def add_payload_offset_argument(parser: argparse.ArgumentParser) -> None:
+    """``--payload-offset X Y Z``: the payload's position in the platform frame."""
+    parser.add_argument(
+        "--payload-offset",
+        type=float,
+        nargs=3,
+        default=(0.0, 0.0, 0.0),
+        metavar=("X", "Y", "Z"),
+        help="payload position in the platform frame (design unit)",
+    )
+
+
 def design_from(args: argparse.Namespace) -> Design:
     """The Design named by the construction options (ValueError on bad values)."""
     kwargs = {"inner_radius": args.inner_radius, "outer_radius": args.outer_radius}

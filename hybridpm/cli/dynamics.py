@@ -17,7 +17,14 @@ from ..kinematics.inverse import reachability
 from ..kinematics.jacobian import conditioning
 from ..model.legs import ACTUATOR_NAMES
 from ..model.units import length_scale
-from .common import UsageError, add_design_arguments, design_from, emit
+from .common import (
+    UsageError,
+    add_design_arguments,
+    add_length_unit_argument,
+    add_payload_offset_argument,
+    design_from,
+    emit,
+)
 
 SPEC_HELP = """\
 trajectory SPEC (lengths in the design unit, angles in degrees, times in s; every motion
@@ -50,12 +57,7 @@ def register(sub) -> None:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     add_design_arguments(p, stroke_required=True)
-    p.add_argument(
-        "--length-unit",
-        default="mm",
-        choices=("mm", "cm", "m"),
-        help="unit of the design lengths (default mm)",
-    )
+    add_length_unit_argument(p)
     p.add_argument(
         "--mass",
         type=float,
@@ -64,14 +66,7 @@ def register(sub) -> None:
         help="platform mass, a uniform triangular plate through the outer anchors",
     )
     p.add_argument("--payload", type=float, default=0.0, metavar="KG", help="point payload mass")
-    p.add_argument(
-        "--payload-offset",
-        type=float,
-        nargs=3,
-        default=(0.0, 0.0, 0.0),
-        metavar=("X", "Y", "Z"),
-        help="payload position in the platform frame (design unit)",
-    )
+    add_payload_offset_argument(p)
     p.add_argument(
         "--motor-inertia",
         type=float,

@@ -16,7 +16,15 @@ from ..kinematics.inverse import reachability
 from ..model.legs import ACTUATOR_NAMES, MOTOR_LEGS
 from ..model.pose import rotation_matrix
 from ..model.units import length_scale
-from .common import UsageError, add_design_arguments, design_from, emit, pose_from_degrees
+from .common import (
+    UsageError,
+    add_design_arguments,
+    add_length_unit_argument,
+    add_payload_offset_argument,
+    design_from,
+    emit,
+    pose_from_degrees,
+)
 
 EPILOG = """\
 Lengths (pose, payload offset, force point) are in the design unit (--length-unit, mm by
@@ -58,14 +66,7 @@ def register(sub) -> None:
     p.add_argument("--piston-stiffness", type=float, required=True, metavar="K_P")
     p.add_argument("--mass", type=float, default=None, metavar="KG", help="platform mass")
     p.add_argument("--payload", type=float, default=None, metavar="KG", help="point payload")
-    p.add_argument(
-        "--payload-offset",
-        type=float,
-        nargs=3,
-        default=(0.0, 0.0, 0.0),
-        metavar=("X", "Y", "Z"),
-        help="payload position in the platform frame (design unit)",
-    )
+    add_payload_offset_argument(p)
     p.add_argument(
         "--force", type=float, nargs=3, metavar=("FX", "FY", "FZ"), help="tool force, N, base frame"
     )
@@ -76,12 +77,7 @@ def register(sub) -> None:
         metavar=("X", "Y", "Z"),
         help="where the force acts, platform frame (design unit; default the origin)",
     )
-    p.add_argument(
-        "--length-unit",
-        default="mm",
-        choices=("mm", "cm", "m"),
-        help="unit of the design lengths (default mm)",
-    )
+    add_length_unit_argument(p)
     p.add_argument("--json", action="store_true")
     p.set_defaults(run=_run_stiffness)
 
