@@ -19,9 +19,18 @@ from ..model.design import Design
 from ..model.pose import as_batch, euler_from_matrix, rotation_matrix, wrap_angle
 from ..model.units import DEFAULT_LENGTH_UNIT, length_scale, si_design, si_linear
 from .elastic import ActuatorStiffness, PlatformLoad
-from .stiffness_kernel import ElasticLegs, gram, solve_batch, spd_solve, tangent_stiffness
+from .stiffness_kernel import (
+    LEVI_CIVITA,
+    ElasticLegs,
+    gram,
+    solve_batch,
+    spd_solve,
+    tangent_stiffness,
+)
 
 _EYE3 = np.eye(3)
+# tensordot(phi, _SKEW_OF, 1) is [phi]x, shape (N, 3, 3).
+_SKEW_OF = np.ascontiguousarray(LEVI_CIVITA.transpose(2, 0, 1))
 
 #: Newton steps at most before a pose counts as not converged.
 MAX_ITERATIONS = 30
@@ -36,10 +45,7 @@ def rotation_from_vector(phi: np.ndarray) -> np.ndarray:
     # Series below 1e-4 rad, where the closed forms lose digits.
     a = np.where(small, 1.0 - angle2 / 6.0, np.sin(safe) / safe)
     b = np.where(small, 0.5 - angle2 / 24.0, (1.0 - np.cos(safe)) / (safe * safe))
-    S = np.zeros((len(phi), 3, 3))
-    x, y, z = phi.T
-    S[:, 0, 1], S[:, 0, 2], S[:, 1, 2] = -z, y, -x
-    S[:, 1, 0], S[:, 2, 0], S[:, 2, 1] = z, -y, x
+    S = np.tensordot(phi, _SKEW_OF, axes=1)
     return _EYE3 + a[:, None, None] * S + b[:, None, None] * np.matmul(S, S)
 
 

@@ -169,15 +169,11 @@ def gram(rows: np.ndarray, k: np.ndarray) -> np.ndarray:
     return np.einsum("ain,bin->abn", rows * k, rows)
 
 
-# The entries of [v]x: (row, column, component of v, sign).
-_SKEW_ENTRIES = (
-    (0, 1, 2, -1.0),
-    (0, 2, 1, 1.0),
-    (1, 0, 2, 1.0),
-    (1, 2, 0, -1.0),
-    (2, 0, 1, -1.0),
-    (2, 1, 0, 1.0),
-)
+#: LEVI_CIVITA[i, j, c] v[c] = [v]x[i, j]: cross-product matrices in one product.
+LEVI_CIVITA = np.zeros((3, 3, 3))
+LEVI_CIVITA[1, 2, 0], LEVI_CIVITA[2, 0, 1], LEVI_CIVITA[0, 1, 2] = -1.0, -1.0, -1.0
+LEVI_CIVITA[2, 1, 0], LEVI_CIVITA[0, 2, 1], LEVI_CIVITA[1, 0, 2] = 1.0, 1.0, 1.0
+_EYE = np.eye(3)[:, :, None]
 
 
 def tangent_stiffness(
@@ -212,21 +208,17 @@ def tangent_stiffness(
     K = gram(legs.rows, weights)
     # Pistons: beta Jd^T Jd = beta [[I, -[r]x], [[r]x, |r|^2 I - r r^T]]; |r| = |p|.
     arm_p = legs.arm[:, pistons]
-    moment = (arm_p * beta).sum(axis=1)
-    for i, j, c, sign in _SKEW_ENTRIES:
-        K[i, 3 + j] -= sign * moment[c]
-        K[3 + i, j] += sign * moment[c]
+    skew = np.tensordot(LEVI_CIVITA, (arm_p * beta).sum(axis=1), axes=1)
+    K[:3, 3:] -= skew
+    K[3:, :3] += skew
+    K[:3, :3] += beta.sum(axis=0) * _EYE
     rot = np.einsum("cin,din->cdn", legs.arm * tension, legs.grad)
     if load is not None:
         rot -= np.einsum("ncj,jd->cdn", R, load.first_moment)
     radii = (arm_p[:, :, 0] ** 2).sum(axis=0) if arm_p.shape[2] else np.zeros(arm_p.shape[1])
     diag = radii @ beta - (rot[0, 0] + rot[1, 1] + rot[2, 2])
     rot -= np.einsum("cin,din->cdn", arm_p * beta, arm_p)
-    total = beta.sum(axis=0)
-    for c in range(3):
-        K[c, c] += total
-        rot[c, c] += diag
-    K[3:, 3:] += rot
+    K[3:, 3:] += rot + diag * _EYE
     if not legs.stewart:
         # Motors: s Jd^T G Jd = -(s / rho) (W A_i^T + A_i W^T), W = (w, r x w).
         w = legs.inplane
