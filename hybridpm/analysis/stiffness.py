@@ -33,17 +33,23 @@ from .stiffness_kernel import ElasticLegs, gram, spd_solve, tangent_stiffness
 
 #: Poses per chunk of the batched kernels (keeps their temporaries in cache).
 CHUNK = 2048
+#: Batches above this many poses go in at least two chunks: the threads of
+#: :func:`hybridpm.parallel.for_chunks` then use both cores and hold BLAS to one thread,
+#: whose own threads make the small products of one chunk many times slower on a busy
+#: machine.
+SPLIT_ABOVE = 128
 
 
 def preload(legs: ElasticLegs, k: np.ndarray, wrench: np.ndarray):
-    """Spring tensions s (6, n) that balance ``wrench`` (6, n), A^T s = w, and the
-    determinant of K_0 = A^T diag(k) A (n,).
+    """Spring tensions s (6, n) that balance ``wrench`` (6, n), A^T s = w, with the
+    determinant of K_0 = A^T diag(k) A (n,) and K_0 itself (6, 6, n).
 
     s = k A K_0^-1 w (one SPD solve).  The actuators' holding efforts are -s
     (:func:`hybridpm.dynamics.holding_efforts`).
     """
-    y, det = spd_solve(gram(legs.rows, k), wrench)
-    return k * (legs.rows * y[:, None]).sum(axis=0), det
+    unloaded = gram(legs.rows, k)
+    y, det = spd_solve(unloaded, wrench)
+    return k * (legs.rows * y[:, None]).sum(axis=0), det, unloaded
 
 
 def equilibrium_stiffness(
@@ -55,8 +61,8 @@ def equilibrium_stiffness(
     where the tensions that hold the load are not unique."""
     if load is None or load.is_zero:
         return gram(legs.rows, k)
-    tension, det = preload(legs, k, load.wrench(R).T)
-    K = tangent_stiffness(legs, k, tension, load, R)
+    tension, det, unloaded = preload(legs, k, load.wrench(R).T)
+    K = tangent_stiffness(legs, k, tension, load, R, unloaded)
     K[..., legs.first_kind(k, det, length)] = np.nan
     return K
 
@@ -120,7 +126,8 @@ def over_chunks(design, poses, actuators, load, length_unit, stewart, work) -> N
             k = actuators.values(legs.length.T, stewart=stewart).T
             work(rows, equilibrium_stiffness(legs, k, load, R, length), legs)
 
-    for_chunks(chunk, len(ps), CHUNK)
+    n = len(ps)
+    for_chunks(chunk, n, CHUNK if n <= SPLIT_ABOVE else min(CHUNK, -(-n // 2)))
 
 
 def equal_motor_stiffness(

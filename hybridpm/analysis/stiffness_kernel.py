@@ -182,6 +182,7 @@ def tangent_stiffness(
     tension: np.ndarray,
     load: PlatformLoad | None = None,
     R: np.ndarray | None = None,
+    unloaded: np.ndarray | None = None,
 ) -> np.ndarray:
     """-dW/dx (6, 6, n): the tangent stiffness at any state, equilibrium or not.
 
@@ -194,6 +195,8 @@ def tangent_stiffness(
         Spring tensions s_i = k_i (q_i - q0_i) (N m, N).
     load : PlatformLoad, optional
         The load, with the rotations ``R`` (n, 3, 3) of the poses.
+    unloaded : array (6, 6, n), optional
+        A^T diag(k) A when already at hand.
 
     The second derivatives of the coordinates are d^2 q/dx^2 = Jd^T G Jd +
     [[0, 0], [0, sym(a r^T) - (a . r) I]] with Jd = [I, -[r]x] and G = d^2 q/dd^2:
@@ -203,9 +206,8 @@ def tangent_stiffness(
     """
     pistons = legs.pistons
     beta = tension[pistons] / legs.length[pistons]
-    weights = k.copy()
-    weights[pistons] -= beta
-    K = gram(legs.rows, weights)
+    K = gram(legs.rows, k) if unloaded is None else unloaded.copy()
+    K -= gram(legs.rows[:, pistons], beta)
     # Pistons: beta Jd^T Jd = beta [[I, -[r]x], [[r]x, |r|^2 I - r r^T]]; |r| = |p|.
     arm_p = legs.arm[:, pistons]
     skew = np.tensordot(LEVI_CIVITA, (arm_p * beta).sum(axis=1), axes=1)
