@@ -68,6 +68,28 @@ def add_engine_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def add_length_unit_argument(parser: argparse.ArgumentParser) -> None:
+    """``--length-unit`` (mm, cm or m): the unit of the design lengths, mm by default."""
+    parser.add_argument(
+        "--length-unit",
+        default="mm",
+        choices=("mm", "cm", "m"),
+        help="unit of the design lengths (default mm)",
+    )
+
+
+def add_payload_offset_argument(parser: argparse.ArgumentParser) -> None:
+    """``--payload-offset X Y Z``: the payload's position in the platform frame."""
+    parser.add_argument(
+        "--payload-offset",
+        type=float,
+        nargs=3,
+        default=(0.0, 0.0, 0.0),
+        metavar=("X", "Y", "Z"),
+        help="payload position in the platform frame (design unit)",
+    )
+
+
 def design_from(args: argparse.Namespace) -> Design:
     """The Design named by the construction options (ValueError on bad values)."""
     radii = (args.inner_radius, args.outer_radius, args.stroke)
@@ -131,12 +153,7 @@ def tool_from(args: argparse.Namespace) -> ToolFrame | None:
     return ToolFrame.from_display(args.tool, args.pivot)
 def add_mass_arguments(parser: argparse.ArgumentParser, mass_default: float | None = None) -> None:
     """The length unit and the moving masses (``--mass`` required unless it has a default)."""
-    parser.add_argument(
-        "--length-unit",
-        default="mm",
-        choices=("mm", "cm", "m"),
-        help="unit of the design lengths (default mm)",
-    )
+    add_length_unit_argument(parser)
     parser.add_argument(
         "--mass",
         type=float,
@@ -149,14 +166,7 @@ def add_mass_arguments(parser: argparse.ArgumentParser, mass_default: float | No
     parser.add_argument(
         "--payload", type=float, default=0.0, metavar="KG", help="point payload mass"
     )
-    parser.add_argument(
-        "--payload-offset",
-        type=float,
-        nargs=3,
-        default=(0.0, 0.0, 0.0),
-        metavar=("X", "Y", "Z"),
-        help="payload position in the platform frame (design unit)",
-    )
+    add_payload_offset_argument(parser)
     parser.add_argument(
         "--motor-inertia",
         type=float,

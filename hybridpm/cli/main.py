@@ -17,6 +17,7 @@ from . import (
     optimize,
     serve,
     simulate,
+    stiffness,
     synthesis,
     tolerance,
     workspace,
@@ -34,6 +35,7 @@ REGISTRARS = [
     tolerance.register,
     simulate.register,
     optimize.register,
+    stiffness.register,
 ]
 
 
