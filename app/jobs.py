@@ -138,7 +138,9 @@ class Coalescer:
     holding the owner's lock, so a flush never races a call on its way.
     """
 
-    def __init__(self, scheduler: Scheduler, owner: Owner, update: Callable[[], None], interval: float):
+    def __init__(
+        self, scheduler: Scheduler, owner: Owner, update: Callable[[], None], interval: float
+    ):
         if not interval > 0:
             raise ValueError(f"interval must be positive, got {interval!r}")
         self._scheduler, self._owner, self._update = scheduler, owner, update
@@ -231,7 +233,11 @@ class Debouncer:
                 if pending is None or generation not in (None, self._generation):
                     return  # flushed already, or poked again since
                 late = self._poked + self._patience
-                if generation is not None and self._ready is not None and late > self._scheduler.clock():
+                if (
+                    generation is not None
+                    and self._ready is not None
+                    and late > self._scheduler.clock()
+                ):
                     if not self._ready():
                         self._schedule(late)
                         return
@@ -324,12 +330,14 @@ class Job:
         def final() -> None:
             if generation != self._generation:
                 return
-            if self._progress is not None:
-                self._progress.flush()
-            publish()
-            with self._guard:  # busy until published; publish may have started a new one
-                if self._running == generation:
-                    self._running = 0
+            try:
+                if self._progress is not None:
+                    self._progress.flush()
+                publish()
+            finally:
+                with self._guard:  # busy until published; publish may have started a new one
+                    if self._running == generation:
+                        self._running = 0
 
         self._owner.run(final)
 
@@ -399,7 +407,9 @@ class Player:
         return self._scheduler.clock() - self._origin
 
     def _schedule(self, due: float, generation: int) -> None:
-        self._timer = self._scheduler.call_at(due, lambda: self._owner.run(lambda: self._tick(due, generation)))
+        self._timer = self._scheduler.call_at(
+            due, lambda: self._owner.run(lambda: self._tick(due, generation))
+        )
 
     def _tick(self, due: float, generation: int) -> None:
         if generation != self._generation:

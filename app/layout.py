@@ -57,7 +57,11 @@ MODES = (
         "Analyse",
         viser.Icon.CHART_LINE,
         (
-            Tab("Workspace", viser.Icon.BOX, (WorkspaceView, AccuracyView, YawRangeView, FiguresView)),
+            Tab(
+                "Workspace",
+                viser.Icon.BOX,
+                (WorkspaceView, AccuracyView, YawRangeView, FiguresView),
+            ),
             DynamicsView,
             SweepView,
         ),

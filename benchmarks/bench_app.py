@@ -1,12 +1,20 @@
 """Server-side cost of one pose change in the app, and the demonstration's update rate.
 
-Run by hand: ``python benchmarks/bench_app.py``.  A headless Chromium is connected so the
-scene and GUI updates really go out.  The baseline is the IK alone for the same poses,
-measured in the same run.
+Run by hand from the checkout: ``python benchmarks/bench_app.py [--against REV]``.  A headless
+Chromium is connected so the scene and GUI updates really go out.  Measured: a pose change
+from Python as the pose sliders make it (pose state, scene, readouts, sliders, every view
+subscribed to it), then the settled analyses it triggers (live efforts, accuracy ellipsoid,
+figures, yaw range), then the demonstration's rate.  The baseline in the same run is the IK
+alone; ``--against REV`` (default: the last commit before the app's redesign) measures the
+same in a temporary checkout of that revision and prints the ratio.
 """
 
 from __future__ import annotations
 
+import argparse
+import json
+import os
+import subprocess
 import sys
 import tempfile
 import time
@@ -14,16 +22,20 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-
-from browser import CHROMIUM, CHROMIUM_ARGS, open_page  # noqa: E402
-from playwright.sync_api import sync_playwright  # noqa: E402
-
-from app.server import HybridApp  # noqa: E402
-from hybridpm import inverse_kinematics  # noqa: E402
+ROOT = Path(__file__).resolve().parents[1]
+#: The last commit of the app before its redesign into state and views.
+BEFORE_REDESIGN = "dbaa96e"
 
 
-def main() -> None:
+def measure(root: Path) -> dict:
+    """The figures of the app of the checkout at ``root`` (old or new API)."""
+    sys.path[:0] = [str(root), str(root / "tests")]
+    from browser import CHROMIUM, CHROMIUM_ARGS, open_page
+    from playwright.sync_api import sync_playwright
+
+    from app.server import HybridApp
+    from hybridpm import inverse_kinematics
+
     app = HybridApp(port=0)
     try:
         with sync_playwright() as p:
@@ -31,36 +43,100 @@ def main() -> None:
                 tempfile.mkdtemp(), executable_path=CHROMIUM, args=CHROMIUM_ARGS, headless=True
             )
             page, session = open_page(context, app)
+            new = hasattr(session, "state")
+            state = session.state if new else session
+            d = state.design
             rng = np.random.default_rng(0)
-            d = session.design
             poses = d.reset_pose + rng.uniform(-1, 1, (400, 6)) * [150, 150, 150, 0.1, 0.1, 0.2]
-            costs, ik = [], []
+
+            def change(pose):
+                if new:
+                    session.state.set_pose(pose)
+                else:
+                    session.set_pose(pose, sliders=True)
+
+            def settle():
+                session.state.settle() if new else session.settle()
+
+            costs, settled, ik = [], [], []
             for pose in poses:
                 t0 = time.perf_counter()
-                session.set_pose(pose, sliders=True)
+                change(pose)
                 costs.append(time.perf_counter() - t0)
+                t0 = time.perf_counter()
+                settle()
+                settled.append(time.perf_counter() - t0)
                 t0 = time.perf_counter()
                 inverse_kinematics(d, pose)
                 ik.append(time.perf_counter() - t0)
-            costs_ms = np.array(costs) * 1e3
-            print(
-                f"one pose change (IK + scene + GUI): median {np.median(costs_ms):.2f} ms, "
-                f"p95 {np.percentile(costs_ms, 95):.2f} ms; "
-                f"{np.median(costs) / np.median(ik):.0f}x the IK alone ({np.median(ik) * 1e6:.0f} us)"
-            )
             count = [0]
-            session.on_pose_change.append(lambda: count.__setitem__(0, count[0] + 1))
-            session.start_demo()
+            if new:
+                state.subscribe("pose", lambda c: count.__setitem__(0, count[0] + 1))
+            else:
+                session.on_pose_change.append(lambda: count.__setitem__(0, count[0] + 1))
+            state.start_demo()
             time.sleep(1.0)
             count[0] = 0
             t0 = time.perf_counter()
-            time.sleep(6.0)
+            time.sleep(5.0)
             rate = count[0] / (time.perf_counter() - t0)
-            session.stop_demo()
-            print(f"demonstration: {rate:.1f} updates/s sustained (paced at 30/s)")
+            state.stop_demo()
             context.close()
     finally:
         app.stop()
+    ms = lambda v: float(np.median(v) * 1e3)  # noqa: E731
+    return {
+        "change_median_ms": ms(costs),
+        "change_p95_ms": float(np.percentile(costs, 95) * 1e3),
+        "settled_median_ms": ms(settled),
+        "ik_median_us": float(np.median(ik) * 1e6),
+        "demo_rate": rate,
+    }
+
+
+def measure_revision(rev: str) -> dict:
+    """:func:`measure` in a temporary worktree of ``rev``, in a fresh interpreter."""
+    with tempfile.TemporaryDirectory() as tmp:
+        tree = Path(tmp) / "tree"
+        subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "-q", "--detach", str(tree), rev], check=True)
+        try:
+            script = Path(tmp) / "bench.py"
+            script.write_text(Path(__file__).read_text())
+            out = subprocess.run(
+                [sys.executable, str(script), "--json"],
+                cwd=tree,
+                env={**os.environ, "PYTHONPATH": str(tree)},
+                capture_output=True,
+                text=True,
+                check=True,
+            ).stdout
+        finally:
+            subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force", str(tree)], check=True)
+    return json.loads(out.strip().splitlines()[-1])
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--against", default=BEFORE_REDESIGN, help="revision to compare with")
+    parser.add_argument("--json", action="store_true", help="print the figures as JSON only")
+    args = parser.parse_args()
+    if args.json:
+        print(json.dumps(measure(Path.cwd())))
+        return
+    now = measure(ROOT)
+    before = measure_revision(args.against)
+    for label, fig in (("now", now), (f"at {args.against}", before)):
+        print(
+            f"{label:>14}: pose change median {fig['change_median_ms']:.2f} ms, "
+            f"p95 {fig['change_p95_ms']:.2f} ms (IK alone {fig['ik_median_us']:.0f} us); "
+            f"settled analyses {fig['settled_median_ms']:.2f} ms; "
+            f"demonstration {fig['demo_rate']:.1f} updates/s"
+        )
+    print(
+        f"ratio now / before: pose change {now['change_median_ms'] / before['change_median_ms']:.2f}, "
+        f"pose change + analyses {(now['change_median_ms'] + now['settled_median_ms']) / (before['change_median_ms'] + before['settled_median_ms']):.2f} "
+        "(target: at most 1, and a pose change at most 4.8 ms median)"
+    )
 
 
 if __name__ == "__main__":

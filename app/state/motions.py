@@ -42,7 +42,9 @@ class DemoMotion:
         if self.returning:
             goal = design.reset_pose
             if not safe_poses(design, goal[None])[0]:
-                raise DemoStuck("the reset pose of this construction is not reachable and well-conditioned either")
+                raise DemoStuck(
+                    "the reset pose of this construction is not reachable and well-conditioned either"
+                )
             n = int(RETURN_SECONDS * DEMO_RATE) + 1
             self._path = start + quintic_blend(n)[:, None] * (goal - start)
         else:

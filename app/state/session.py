@@ -200,9 +200,7 @@ class SessionState:
                 shown = pose_to_display(ranges.T).T
                 k = int(np.flatnonzero(bad)[0])
                 names = ("x", "y", "z", "roll", "pitch", "yaw")
-                raise ValueError(
-                    f"{names[k]} must lie within {shown[k, 0]:g} .. {shown[k, 1]:g}"
-                )
+                raise ValueError(f"{names[k]} must lie within {shown[k, 0]:g} .. {shown[k, 1]:g}")
         with self.changing():
             if source in _STOPS_DEMO and self.demo_player.running:
                 self.stop_demo(_STOPS_DEMO[source])
@@ -429,7 +427,9 @@ class SessionState:
                 self.stop_demo("replay")
             if self.replay_index >= self.replay.last:
                 self._show_sample(0)
-            self.say(f"Replay of {self.replay.name} from {self.replay.times[self.replay_index]:.2f} s")
+            self.say(
+                f"Replay of {self.replay.name} from {self.replay.times[self.replay_index]:.2f} s"
+            )
             self.replay_player.start(offset=float(self.replay.times[self.replay_index]))
             self._emit("replay")
 
@@ -470,4 +470,3 @@ class SessionState:
             self.closed = True
             self.demo_player.stop()
             self.replay_player.stop()
-

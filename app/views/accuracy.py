@@ -69,10 +69,16 @@ class AccuracyView(View):
         self.sigmas = (DEFAULT_MOTOR_SIGMA_DEG, DEFAULT_PISTON_SIGMA)
         with gui.add_folder("Accuracy at the platform"):
             self.motor_sigma = gui.add_number(
-                "Motor sigma (deg)", self.sigmas[0], step=0.001, hint="1-sigma error of each motor angle (>= 0)"
+                "Motor sigma (deg)",
+                self.sigmas[0],
+                step=0.001,
+                hint="1-sigma error of each motor angle (>= 0)",
             )
             self.piston_sigma = gui.add_number(
-                "Piston sigma (mm)", self.sigmas[1], step=0.001, hint="1-sigma error of each piston length (>= 0)"
+                "Piston sigma (mm)",
+                self.sigmas[1],
+                step=0.001,
+                hint="1-sigma error of each piston length (>= 0)",
             )
             for handle, label, unit in (
                 (self.motor_sigma, "Motor sigma", "deg"),
@@ -84,7 +90,9 @@ class AccuracyView(View):
                     settle=SETTLE,
                     valid=lambda v, label=label, unit=unit: sigma_value(label, v, unit),
                 )
-            self.live = gui.add_checkbox("Update live", True, hint="recompute the ellipsoid at every pose change")
+            self.live = gui.add_checkbox(
+                "Update live", True, hint="recompute the ellipsoid at every pose change"
+            )
             self.bind.on_change(self.live, lambda: self.live.value and self.update())
             self.show_ellipsoid = gui.add_checkbox("Show ellipsoid", True)
             self.bind.on_change(
@@ -125,7 +133,11 @@ class AccuracyView(View):
         ps = self.state.pose_state
         J = ps.forward_jacobian
         motor, piston = self.sigmas
-        e = None if J is None else ellipsoid_from_jacobian(J, [math.radians(motor)] * 3 + [piston] * 3)
+        e = (
+            None
+            if J is None
+            else ellipsoid_from_jacobian(J, [math.radians(motor)] * 3 + [piston] * 3)
+        )
         if e is None or not np.all(np.isfinite(e.covariance)):
             self.ellipsoid = self.factor = None
             self.text.content = "**Singular pose**: the platform error is unbounded here."

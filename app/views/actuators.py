@@ -81,7 +81,9 @@ class ActuatorsView(View):
         self.ghosts = GhostPlatforms(self.scene)
         self.sliders = []
         values = actuators_to_display(state.actuators)
-        for k, ((lo, hi), value) in enumerate(zip(slider_ranges(state.design), values, strict=True)):
+        for k, ((lo, hi), value) in enumerate(
+            zip(slider_ranges(state.design), values, strict=True)
+        ):
             slider = gui.add_slider(
                 ACTUATOR_NAMES[k],
                 min=lo,
@@ -183,13 +185,17 @@ class ActuatorsView(View):
                 zip(self.sliders, actuators_to_display(self.state.actuators), strict=True)
             ):
                 # Rounded to the slider's step, as the browser shows it.
-                slider.value = float(np.clip(round(float(value), _digits(k)), slider.min, slider.max))
+                slider.value = float(
+                    np.clip(round(float(value), _digits(k)), slider.min, slider.max)
+                )
         if self._ghost_key is not None and not self._same_state(self._ghost_key):
             self.hide_modes("cleared: the pose changed")
 
     def _set_ranges(self) -> None:
         with self.bind.quietly():
-            for slider, (lo, hi) in zip(self.sliders, slider_ranges(self.state.design), strict=True):
+            for slider, (lo, hi) in zip(
+                self.sliders, slider_ranges(self.state.design), strict=True
+            ):
                 slider.min, slider.max = lo, hi
 
     # ------------------------------------------------------------ assembly modes
@@ -228,7 +234,9 @@ class ActuatorsView(View):
             return
         design, pose, _ = key
         length = design.characteristic_length
-        other = pose_distance(found, np.broadcast_to(pose, found.shape), length) > SAME_MODE * length
+        other = (
+            pose_distance(found, np.broadcast_to(pose, found.shape), length) > SAME_MODE * length
+        )
         ghosts = found[np.atleast_1d(other)]
         self.ghosts.show(design, ghosts)
         self._ghost_key = key

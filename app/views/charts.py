@@ -70,7 +70,9 @@ class ActuatorHistory:
         self._t0 = time.monotonic()
         self.times: deque[float] = deque()
         self.values: deque[np.ndarray] = deque()
-        self.chart = add_actuator_chart(ctx.surface.gui, f"Actuators over the last {WINDOW:g} s", "time (s)")
+        self.chart = add_actuator_chart(
+            ctx.surface.gui, f"Actuators over the last {WINDOW:g} s", "time (s)"
+        )
         self._redraw = Coalescer(ctx.scheduler, ctx.state.owner, self.redraw, REDRAW)
         ctx.state.subscribe("pose", lambda _: self.add())
         self.add()

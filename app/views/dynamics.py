@@ -78,7 +78,9 @@ def peak_table(result: DynamicsResult) -> str:
     rows = ["| | peak effort | at t (s) | peak speed |", "|---|---:|---:|---:|"]
     for k, name in enumerate(ACTUATOR_NAMES):
         unit, speed_unit = ("N m", "rad/s") if k < 3 else ("N", "m/s")
-        rows.append(f"| {name} | {peaks[k]:.4g} {unit} | {at[k]:.4g} | {speeds[k]:.4g} {speed_unit} |")
+        rows.append(
+            f"| {name} | {peaks[k]:.4g} {unit} | {at[k]:.4g} | {speeds[k]:.4g} {speed_unit} |"
+        )
     return "\n".join(rows)
 
 
@@ -125,7 +127,9 @@ class DynamicsView(View):
         self.peaks = gui.add_markdown("")
         self.torque_plot = _plot(gui, "Motor torques (N m)", ACTUATOR_NAMES[:3], "N m")
         self.force_plot = _plot(gui, "Piston forces (N)", ACTUATOR_NAMES[3:], "N")
-        self.job = Job(self.ctx.scheduler, state.owner, _compute, self._done, self._failed, name="dynamics")
+        self.job = Job(
+            self.ctx.scheduler, state.owner, _compute, self._done, self._failed, name="dynamics"
+        )
         self.on("load", lambda _: self._show_load())
 
     @staticmethod

@@ -65,7 +65,9 @@ class FiguresView(View):
                     settle=SETTLE,
                     valid=lambda v, field=field: range_value(*RANGE_NAMES[field], v),
                 )
-            self.roll_chart = add_actuator_chart(gui, "Actuators against roll (figures 4.17, 4.18)", "roll (deg)")
+            self.roll_chart = add_actuator_chart(
+                gui, "Actuators against roll (figures 4.17, 4.18)", "roll (deg)"
+            )
             self.z_chart = add_actuator_chart(gui, "Actuators against z", "z (mm)")
         self._redraw = Coalescer(self.ctx.scheduler, self.state.owner, self.redraw, REDRAW)
         self.on("settled", lambda _: self._redraw.request())
@@ -101,4 +103,6 @@ class FiguresView(View):
         self._key = key
         rolls, roll_poses, zs, z_poses = self.poses()
         for chart, x, poses in ((self.roll_chart, rolls, roll_poses), (self.z_chart, zs, z_poses)):
-            chart.data = chart_data(x, actuators_to_display(inverse_kinematics(state.design, poses)))
+            chart.data = chart_data(
+                x, actuators_to_display(inverse_kinematics(state.design, poses))
+            )

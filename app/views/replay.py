@@ -42,7 +42,9 @@ class ReplayView(View):
         self.time_slider = gui.add_slider(
             "Time (s)", min=0.0, max=1.0, step=0.01, initial_value=0.0, disabled=True
         )
-        self.bind.on_change(self.time_slider, lambda: self.state.seek(float(self.time_slider.value)))
+        self.bind.on_change(
+            self.time_slider, lambda: self.state.seek(float(self.time_slider.value))
+        )
         self.chart = add_actuator_chart(gui, "Recorded actuators, played so far", "time (s)")
         self._redraw = Coalescer(self.ctx.scheduler, self.state.owner, self.redraw, REDRAW)
         self.on("replay", self._on_replay)
@@ -64,7 +66,9 @@ class ReplayView(View):
         try:
             data = read_ikd(bytes(content))
         except IKDError as exc:
-            state.warn("Invalid .ikd file", f"{name}: line {exc.line}: {exc.reason}; nothing was opened")
+            state.warn(
+                "Invalid .ikd file", f"{name}: line {exc.line}: {exc.reason}; nothing was opened"
+            )
             return False
         if len(data.samples) == 0:
             state.warn("Empty .ikd file", f"{name} holds no samples; nothing was opened")
@@ -104,4 +108,6 @@ class ReplayView(View):
         """Draw the recorded actuators up to the sample shown."""
         motion, n = self.state.replay, self.state.replay_index + 1
         if motion is not None:
-            self.chart.data = chart_data(motion.times[:n], np.asarray(motion.data.samples[:n, 7:13]))
+            self.chart.data = chart_data(
+                motion.times[:n], np.asarray(motion.data.samples[:n, 7:13])
+            )

@@ -1,9 +1,10 @@
 """The 3D view of one session: base, U-joints, legs, spherical joints and platform.
 
-Each leg is a frame at its U-joint centre whose +z runs along the leg; its parts are
-children placed along that axis.  A pose change then moves one rotation, one rod length
-and one ball per leg: viser compares every assigned value, so fewer assignments are
-what keeps a redraw cheap.
+The six legs are drawn as three batched meshes, one instance per leg: the bodies (a sleeve
+on a motor leg, a housing on a piston leg) at the U-joint centres turning with the legs, the
+moving rods sliding along them, and the balls of the spherical joints.  A pose change then
+assigns one array per part kind, and the platform's pose: viser compares and queues every
+assigned value, so fewer assignments are what keeps a redraw cheap.
 """
 
 from __future__ import annotations
@@ -28,64 +29,30 @@ BASE_COLOR = (150, 150, 156)
 JOINT_COLOR = (90, 90, 96)
 BAD_COLOR = (220, 38, 38)
 
-
-class _Leg:
-    """Scene nodes of one leg: a frame along the leg, its body, its moving rod, its ball."""
-
-    def __init__(self, scene: viser.SceneApi, v: int, label: str):
-        motor = v in MOTOR_LEGS
-        rod, ball = meshes.unit_rod(), meshes.ball()
-        name = f"/legs/leg{v + 1}"
-        self.frame = scene.add_frame(name, show_axes=False)
-        # Motor legs: a sleeve and the sliding leg; pistons: a housing and the rod.
-        self.body_color = SLEEVE_COLOR if motor else HOUSING_COLOR
-        self.rod_color = MOTOR_COLOR if motor else ROD_COLOR
-        self.body = scene.add_mesh_simple(
-            f"{name}/body", rod.vertices, rod.faces, color=self.body_color
-        )
-        self.rod = scene.add_mesh_simple(
-            f"{name}/rod", rod.vertices, rod.faces, color=self.rod_color
-        )
-        self.ball = scene.add_mesh_simple(
-            f"{name}/ball", ball.vertices, ball.faces, color=BALL_COLOR
-        )
-        self.label = scene.add_label(f"{name}/label", label)
-        self.motor = motor
-        self.bad = False
-
-    def configure(self, design: Design, base_point: np.ndarray) -> None:
-        s = meshes.sizes(design)
-        closed = design.piston_range[0]
-        self.frame.position = base_point
-        self.body.scale = (s["housing"] * (0.8 if self.motor else 1.0),) * 2 + (0.45 * closed,)
-        self.rod_radius = s["rod"] if self.motor else s["piston_rod"]
-        # A motor leg's sliding part starts at the U-joint; a piston rod starts inside
-        # its housing and always ends at the spherical joint.
-        self.rod_start = 0.0 if self.motor else 0.4 * closed
-        self.rod.position = (0.0, 0.0, self.rod_start)
-        self.ball.scale = s["ball"]
-        self.label.position = (0.0, 0.0, 0.3 * closed)
-
-    def place(self, wxyz: np.ndarray, length: float, bad: bool) -> None:
-        self.frame.wxyz = wxyz
-        self.rod.scale = (self.rod_radius, self.rod_radius, max(length - self.rod_start, 1e-6))
-        self.ball.position = (0.0, 0.0, length)
-        if bad != self.bad:
-            self.bad = bad
-            self.body.color = BAD_COLOR if bad else self.body_color
-            self.rod.color = BAD_COLOR if bad else self.rod_color
-            self.ball.color = BAD_COLOR if bad else BALL_COLOR
+_MOTOR = np.isin(np.arange(6), MOTOR_LEGS)
+#: Per-leg colours of the bodies and the rods (motor legs blue, piston legs grey).
+BODY_COLORS = np.where(_MOTOR[:, None], SLEEVE_COLOR, HOUSING_COLOR).astype(np.uint8)
+ROD_COLORS = np.where(_MOTOR[:, None], MOTOR_COLOR, ROD_COLOR).astype(np.uint8)
+BALL_COLORS = np.tile(np.array(BALL_COLOR, dtype=np.uint8), (6, 1))
 
 
 class MechanismView:
-    """Scene nodes of the mechanism for one client, redrawn by :meth:`update`."""
+    """Scene nodes of the mechanism for one client, redrawn by :meth:`update`.
+
+    Attributes
+    ----------
+    bodies, rods, balls : batched mesh handles
+        One instance per leg (legs 1..6), placed by ``batched_positions``,
+        ``batched_wxyzs`` and ``batched_scales``.
+    platform : frame handle
+        At the platform pose; holds the plate.
+    """
 
     def __init__(self, scene: viser.SceneApi, design: Design):
         self.scene = scene
         self.design: Design | None = None
+        self.bad = np.zeros(6, dtype=bool)
         scene.set_up_direction("+z")
-        names = dict(zip(ACTUATOR_LEGS.tolist(), ACTUATOR_NAMES, strict=True))
-        self.legs = [_Leg(scene, v, names[v]) for v in range(6)]
         self.platform = scene.add_frame("/platform", axes_length=1.0, axes_radius=1.0)
         self.base_frame = scene.add_frame("/base_frame", axes_length=1.0, axes_radius=1.0)
         self.set_design(design)
@@ -119,8 +86,35 @@ class MechanismView:
         for frame in (self.platform, self.base_frame):
             frame.axes_length = axes
             frame.axes_radius = 0.02 * axes
-        for leg, point in zip(self.legs, design.base_points, strict=True):
-            leg.configure(design, point)
+        closed = design.piston_range[0]
+        B = design.base_points
+        #: Where each rod starts along its leg: a motor leg's sliding part at the U-joint,
+        #: a piston's rod inside its housing.
+        self.rod_start = np.where(_MOTOR, 0.0, 0.4 * closed)
+        self.rod_radius = np.where(_MOTOR, s["rod"], s["piston_rod"])
+        body_scale = np.stack(
+            [np.where(_MOTOR, 0.8, 1.0) * s["housing"]] * 2 + [np.full(6, 0.45 * closed)], axis=1
+        )
+        rod, ball = meshes.unit_rod(), meshes.ball()
+        up = np.tile([1.0, 0.0, 0.0, 0.0], (6, 1))
+        self.bodies = self.scene.add_batched_meshes_simple(
+            "/legs/bodies", rod.vertices, rod.faces, up, B,
+            batched_scales=body_scale, batched_colors=BODY_COLORS,
+        )  # fmt: skip
+        self.rods = self.scene.add_batched_meshes_simple(
+            "/legs/rods", rod.vertices, rod.faces, up, B,
+            batched_scales=np.ones((6, 3)), batched_colors=ROD_COLORS,
+        )  # fmt: skip
+        self.balls = self.scene.add_batched_meshes_simple(
+            "/legs/balls", ball.vertices, ball.faces, up, B,
+            batched_scales=np.full(6, s["ball"]), batched_colors=BALL_COLORS,
+        )  # fmt: skip
+        names = dict(zip(ACTUATOR_LEGS.tolist(), ACTUATOR_NAMES, strict=True))
+        for v in range(6):
+            self.scene.add_label(
+                f"/legs/label{v + 1}", names[v], position=B[v] + [0, 0, 0.3 * closed]
+            )
+        self.bad[:] = False
 
     def update(self, pose: np.ndarray, bad_legs: np.ndarray) -> None:
         """Place every moving part for ``pose`` (radians) and colour out-of-limit legs red.
@@ -128,11 +122,25 @@ class MechanismView:
         ``bad_legs`` (6,) flags the legs whose actuator or joints are outside their limits.
         """
         design = self.design
-        legs = platform_anchors(design.platform_points, pose) - design.base_points
+        anchors = platform_anchors(design.platform_points, pose)
+        legs = anchors - design.base_points
         lengths = np.linalg.norm(legs, axis=1)
-        wxyz = meshes.quaternions_z_to(legs / np.maximum(lengths, 1e-9)[:, None])
-        for v, leg in enumerate(self.legs):
-            leg.place(wxyz[v], float(lengths[v]), bool(bad_legs[v]))
+        units = legs / np.maximum(lengths, 1e-9)[:, None]
+        wxyz = meshes.quaternions_z_to(units)
+        self.bodies.batched_wxyzs = wxyz
+        self.rods.batched_wxyzs = wxyz
+        self.rods.batched_positions = design.base_points + self.rod_start[:, None] * units
+        self.rods.batched_scales = np.stack(
+            [self.rod_radius, self.rod_radius, np.maximum(lengths - self.rod_start, 1e-6)], axis=1
+        )
+        self.balls.batched_positions = anchors
+        bad = np.asarray(bad_legs, dtype=bool)
+        if not np.array_equal(bad, self.bad):
+            self.bad = bad.copy()
+            red = bad[:, None]
+            self.bodies.batched_colors = np.where(red, BAD_COLOR, BODY_COLORS).astype(np.uint8)
+            self.rods.batched_colors = np.where(red, BAD_COLOR, ROD_COLORS).astype(np.uint8)
+            self.balls.batched_colors = np.where(red, BAD_COLOR, BALL_COLORS).astype(np.uint8)
         self.platform.position = pose[:3]
         self.platform.wxyz = quaternion(pose)
 

@@ -86,7 +86,9 @@ class SweepView(View):
             self.custom = [gui.add_checkbox(f"Sweep {name}", False) for name in ACTUATOR_NAMES]
         self.motor_from = gui.add_number("Motors from (deg)", MOTOR_RANGE[0], step=0.1)
         self.motor_to = gui.add_number("Motors to (deg)", MOTOR_RANGE[1], step=0.1)
-        self.piston_from = gui.add_number("Pistons from (mm)", PISTON_RANGE[0] * s, min=0.0, step=1.0)
+        self.piston_from = gui.add_number(
+            "Pistons from (mm)", PISTON_RANGE[0] * s, min=0.0, step=1.0
+        )
         self.piston_to = gui.add_number("Pistons to (mm)", PISTON_RANGE[1] * s, min=0.0, step=1.0)
         self.steps = gui.add_number("Steps", DEFAULT_STEPS, min=2, max=MAX_STEPS, step=1)
         self.run_button = gui.add_button("Run sweep", icon=viser.Icon.PLAYER_PLAY)
@@ -175,7 +177,10 @@ class SweepView(View):
         if len(result.actuators) > 1:
             x_label += ", the others in step"
         tracked, newton = pose_to_display(result.tracked), pose_to_display(result.newton)
-        for chart, cols in ((self.position_chart, slice(0, 3)), (self.orientation_chart, slice(3, 6))):
+        for chart, cols in (
+            (self.position_chart, slice(0, 3)),
+            (self.orientation_chart, slice(3, 6)),
+        ):
             chart.data = (x, *tracked[:, cols].T, *newton[:, cols].T)
             chart.axes = ({"label": x_label}, chart.axes[1])
         self.summary.content = describe(result)
@@ -189,7 +194,9 @@ class SweepView(View):
         i = int(self.sample.value)
         design, _ = self._key
         if design != self.state.design:
-            self.state.warn("Sweep out of date", "the construction changed since this sweep: run it again")
+            self.state.warn(
+                "Sweep out of date", "the construction changed since this sweep: run it again"
+            )
             return
         pose = self.result.tracked[i]
         if not np.all(np.isfinite(pose)):

@@ -166,7 +166,9 @@ class SynthesisView(View):
             assess(candidate)
         except ValueError as exc:
             label = INPUTS[name][0]
-            self.state.warn(f"Invalid {label}", f"{exc}; the previous value {self.values[name]} is kept")
+            self.state.warn(
+                f"Invalid {label}", f"{exc}; the previous value {self.values[name]} is kept"
+            )
             self.bind.write(handle, self.values[name])
             return
         self.values = candidate

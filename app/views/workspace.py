@@ -292,9 +292,16 @@ class YawRangeView(View):
         self.yaw: tuple[np.ndarray, YawRange] | None = None
         self._key: tuple | None = None
         self.job = Job(
-            self.ctx.scheduler, self.state.owner, _yaw, self._publish, self._failed, name="yaw-range"
+            self.ctx.scheduler,
+            self.state.owner,
+            _yaw,
+            self._publish,
+            self._failed,
+            name="yaw-range",
         )
-        self._requests = Coalescer(self.ctx.scheduler, self.state.owner, self._request, YAW_INTERVAL)
+        self._requests = Coalescer(
+            self.ctx.scheduler, self.state.owner, self._request, YAW_INTERVAL
+        )
         self.on("settled", lambda _: self._requests.request())
         self._request()
 

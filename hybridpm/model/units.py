@@ -63,7 +63,11 @@ def si_linear(values, length_unit: float | str = DEFAULT_LENGTH_UNIT) -> np.ndar
     return out
 
 
-def _converted(values, angles: np.ndarray, convert) -> np.ndarray:
+# The angle entries as slices: cheaper than boolean masks on the app's per-pose path.
+_POSE_ANGLES, _ACTUATOR_ANGLES = slice(3, 6), slice(0, 3)
+
+
+def _converted(values, angles, convert) -> np.ndarray:
     out = np.array(values, dtype=float)
     out[..., angles] = convert(out[..., angles])
     return out
@@ -81,22 +85,22 @@ def flagged_from_display(values, angles) -> np.ndarray:
 
 def pose_to_display(poses) -> np.ndarray:
     """Poses (..., 6) with roll, pitch, yaw in degrees (lengths unchanged)."""
-    return _converted(poses, POSE_ANGLES, np.degrees)
+    return _converted(poses, _POSE_ANGLES, np.degrees)
 
 
 def pose_from_display(values) -> np.ndarray:
     """Poses (..., 6) from values with roll, pitch, yaw in degrees."""
-    return _converted(values, POSE_ANGLES, np.radians)
+    return _converted(values, _POSE_ANGLES, np.radians)
 
 
 def actuators_to_display(actuators) -> np.ndarray:
     """Actuator vectors (..., 6) with the motors in degrees (pistons unchanged)."""
-    return _converted(actuators, ACTUATOR_ANGLES, np.degrees)
+    return _converted(actuators, _ACTUATOR_ANGLES, np.degrees)
 
 
 def actuators_from_display(values) -> np.ndarray:
     """Actuator vectors (..., 6) from values with the motors in degrees."""
-    return _converted(values, ACTUATOR_ANGLES, np.radians)
+    return _converted(values, _ACTUATOR_ANGLES, np.radians)
 
 
 def actuator_to_display(k: int, value: float) -> float:

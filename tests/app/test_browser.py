@@ -7,6 +7,7 @@ from __future__ import annotations
 from io import BytesIO
 
 import numpy as np
+import pytest
 from browser import number_box, open_page, open_tab, slider_thumb, type_keys, wait_for
 from PIL import Image
 from support import DEFAULT
@@ -19,6 +20,32 @@ from hybridpm import inverse_kinematics
 from hybridpm.io.ikd import IKDError, format_ikd, parse_ikd, read_ikd, sample_rows
 
 
+@pytest.fixture(scope="module")
+def shared(app, browser):
+    """One page for the tests of one session (opening a page costs seconds here), with the
+    console errors it logs."""
+    errors: list[str] = []
+    page, session = open_page(browser, app, errors)
+    yield page, session, errors
+    page.close()
+
+
+@pytest.fixture
+def ui(shared):
+    """The shared page at the reset position, in the Explore mode, nothing playing."""
+    page, session, errors = shared
+    state = session.state
+    state.stop_demo()
+    state.pause()
+    if state.design != DEFAULT:
+        state.set_design(DEFAULT)
+    state.reset_position()
+    open_tab(page, "Explore")
+    open_tab(page, "Pose")
+    yield page, session
+    assert errors == []
+
+
 def readout(page, label: str) -> float:
     """The number shown by a read-only actuator readout ("97.04 deg", "2177.32 mm")."""
     return float(number_box(page, label).input_value().split()[0])
@@ -28,16 +55,15 @@ def body(page) -> str:
     return page.locator("body").inner_text()
 
 
-def test_the_page_loads_without_errors_and_draws_the_mechanism(app, browser):
-    errors: list[str] = []
-    page, session = open_page(browser, app, errors)
+def test_the_page_loads_without_errors_and_draws_the_mechanism(ui):
+    page, session = ui
     names = [
         "/platform",
         "/platform/plate",
         "/base",
         "/ujoints",
-        "/legs/leg1/rod",
-        "/legs/leg6/ball",
+        "/legs/rods",
+        "/legs/balls",
     ]
     wait_for(
         lambda: page.evaluate(
@@ -58,12 +84,10 @@ def test_the_page_loads_without_errors_and_draws_the_mechanism(app, browser):
     assert "Reachable" in text and "Ready: platform at the reset position" in text
     for mode in ("Explore", "Analyse", "Design", "Data", "Help"):
         assert page.get_by_role("tab", name=mode).count() == 1
-    assert errors == []
-    page.close()
 
 
-def test_dragging_a_slider_and_typing_key_by_key_move_the_platform(app, browser):
-    page, session = open_page(browser, app)
+def test_dragging_a_slider_and_typing_key_by_key_move_the_platform(ui):
+    page, session = ui
     before = [readout(page, f"Piston {k}") for k in (1, 2, 3)]
     box = slider_thumb(page, "x").bounding_box()
     cx, cy = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
@@ -101,11 +125,11 @@ def test_dragging_a_slider_and_typing_key_by_key_move_the_platform(app, browser)
         lambda: float(number_box(page, "Outer radius").input_value()) == 1200.0,
         what="the old value back",
     )
-    page.close()
 
 
-def test_sample_data_and_save_download_an_ikd_file(app, browser, tmp_path):
-    page, session = open_page(browser, app)
+def test_sample_data_and_save_download_an_ikd_file(ui, tmp_path):
+    page, session = ui
+    session.state.clear_recording()
     open_tab(page, "Data")
     page.get_by_role("checkbox", name="Sample data").check()
     wait_for(lambda: session.state.sampling, what="sampling to start")
@@ -120,7 +144,7 @@ def test_sample_data_and_save_download_an_ikd_file(app, browser, tmp_path):
     np.testing.assert_allclose(data.samples[:, 1], [120, 240, 360])
     wait_for(lambda: "Data saved to: untitled.ikd (3 samples)" in body(page), what="the log line")
     assert session.view(FileView).sample_count.value == 3
-    page.close()
+    page.get_by_role("checkbox", name="Sample data").uncheck()
 
 
 def upload(page, path) -> None:
@@ -129,8 +153,8 @@ def upload(page, path) -> None:
     chooser.value.set_files(str(path))
 
 
-def test_an_uploaded_recording_replays_and_a_malformed_one_is_refused(app, browser, tmp_path):
-    page, session = open_page(browser, app)
+def test_an_uploaded_recording_replays_and_a_malformed_one_is_refused(ui, tmp_path):
+    page, session = ui
     open_tab(page, "Data")
     open_tab(page, "Replay")
     poses = np.array(
@@ -160,7 +184,6 @@ def test_an_uploaded_recording_replays_and_a_malformed_one_is_refused(app, brows
         lambda: abs(float(number_box(page, "Time (s)").input_value()) - 0.35) < 0.006,
         what="time slider",
     )
-    page.close()
 
 
 def test_two_pages_are_independent_and_closing_frees_a_session(app, browser):
@@ -179,8 +202,8 @@ def test_two_pages_are_independent_and_closing_frees_a_session(app, browser):
     page_b.close()
 
 
-def test_the_demonstration_moves_the_platform_and_a_double_click_stops_it(app, browser):
-    page, session = open_page(browser, app)
+def test_the_demonstration_moves_the_platform_and_a_double_click_stops_it(ui):
+    page, session = ui
     page.get_by_role("checkbox", name="Demonstration").check()
     wait_for(lambda: session.state.demo_running, what="the demonstration to start")
     wait_for(
@@ -204,12 +227,10 @@ def test_the_demonstration_moves_the_platform_and_a_double_click_stops_it(app, b
     page.wait_for_timeout(400)
     np.testing.assert_array_equal(session.state.pose, stopped)
     assert "Stop demonstration (double-click)" in body(page)
-    page.close()
 
 
-def test_the_analysis_tabs_draw_their_results(app, browser):
-    errors: list[str] = []
-    page, session = open_page(browser, app, errors)
+def test_the_analysis_tabs_draw_their_results(ui):
+    page, session = ui
     open_tab(page, "Analyse")
     workspace = session.view(WorkspaceView)
     workspace.resolution.value = "24"
@@ -244,5 +265,3 @@ def test_the_analysis_tabs_draw_their_results(app, browser):
     page.mouse.up()
     wait_for(lambda: session.state.actuators[4] > 2010.0, what="Piston 2 to lengthen")
     assert panel.last_refusal == ""
-    assert errors == []
-    page.close()

@@ -47,20 +47,25 @@ def test_slider_values_drive_the_readouts_and_the_scene(session):
     assert [h.value.split()[0] for h in readouts.values] == [f"{v:.2f}" for v in shown]
     A = platform_anchors(DEFAULT.platform_points, pose)
     np.testing.assert_allclose(mechanism.platform.position, pose[:3])
-    for v, leg in enumerate(mechanism.legs):
-        # Each leg frame sits at its U-joint with +z along the leg; the ball ends it at A_v
-        # and the rod, whatever it starts, ends there too.
-        turn = SO3(np.asarray(leg.frame.wxyz))
-        np.testing.assert_allclose(leg.frame.position, DEFAULT.base_points[v])
-        np.testing.assert_allclose(
-            leg.frame.position + turn.apply(np.asarray(leg.ball.position)), A[v], atol=1e-6
-        )
-        rod_end = np.asarray(leg.rod.position) + [0, 0, leg.rod.scale[2]]
-        np.testing.assert_allclose(leg.frame.position + turn.apply(rod_end), A[v], atol=1e-6)
+    # Each leg's rod runs along the leg, from where it starts to the anchor A_v, and the
+    # body turns with it at the U-joint; the ball sits on A_v.
+    turns = SO3(np.asarray(mechanism.rods.batched_wxyzs))
+    ends = np.asarray(mechanism.rods.batched_positions) + turns.apply(
+        np.stack([np.zeros(6), np.zeros(6), np.asarray(mechanism.rods.batched_scales)[:, 2]], 1)
+    )
+    np.testing.assert_allclose(ends, A, atol=1e-6)
+    np.testing.assert_allclose(np.asarray(mechanism.balls.batched_positions), A, atol=1e-9)
+    np.testing.assert_allclose(np.asarray(mechanism.bodies.batched_positions), DEFAULT.base_points)
+    np.testing.assert_allclose(mechanism.bodies.batched_wxyzs, mechanism.rods.batched_wxyzs)
     # Out of limits: a leg turns red and the status names the limit.
     pose_view.sliders[2].value = 3500.0
-    assert mechanism.legs[1].body.color == (220, 38, 38)
+    bad = session.state.pose_state.bad_legs
+    assert bad[1] and bad.any()
+    red = np.all(np.asarray(mechanism.bodies.batched_colors) == (220, 38, 38), axis=1)
+    np.testing.assert_array_equal(red, bad)
     assert "Piston 1" in readouts.status.content and "above the maximum" in readouts.status.content
+    pose_view.sliders[2].value = 2000.0  # back within the limits: no leg red
+    assert not np.any(np.all(np.asarray(mechanism.bodies.batched_colors) == (220, 38, 38), axis=1))
 
 
 def test_a_pose_beyond_a_sliders_range_or_not_finite_is_refused(session, recorded):

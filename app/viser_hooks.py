@@ -1,0 +1,304 @@
+"""Where the app reaches into viser (1.1) for what viser has no option for.
+
+viser serves its page and its websocket from one ``websockets`` server whose request hook
+has no access control, and it buffers every part of an upload before the app sees it.
+This module, the one place that touches viser's internals, adds:
+
+- :class:`RequestGuard`, wrapped around viser's HTTP and websocket request hook: the Host
+  header must name the server (no DNS rebinding), a websocket's Origin must be the page's own
+  (or an allowed one: no cross-site websocket hijacking), and with a token every request must
+  carry it (``?token=`` once, then an HttpOnly, SameSite=Strict cookie).  Every HTTP answer
+  carries a Content-Security-Policy that allows only viser's own inline bootstrap script
+  and the app's client script (by their hashes) and forbids framing; the page also gets the
+  app's client script (:data:`CLIENT_SCRIPT`).
+- :class:`UploadGuard`: an upload is refused by its declared size before any part is
+  buffered, and the bytes in flight are bounded per client and in total.
+
+Both are installed per server: :func:`serving` hands the guard to the next viser server
+that starts listening.
+"""
+
+from __future__ import annotations
+
+import base64
+import contextlib
+import gzip
+import hashlib
+import hmac
+import http
+import re
+import threading
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from urllib.parse import parse_qs, urlsplit
+
+import viser
+import viser._gui_api as _gui_api
+import websockets.asyncio.server as _ws_server
+from websockets.datastructures import Headers
+from websockets.http11 import Response
+
+#: The app's own script, added to the page (keyboard shortcuts and page helpers).
+CLIENT_SCRIPT = (Path(__file__).parent / "client.js").read_text(encoding="utf-8")
+#: Name of the cookie that carries the token after the first request.
+TOKEN_COOKIE = "hybridpm_token"
+#: Hosts that are this machine.
+LOOPBACK_HOSTS = frozenset({"127.0.0.1", "localhost", "::1", "[::1]"})
+
+
+def _hash(script: str) -> str:
+    return "'sha256-" + base64.b64encode(hashlib.sha256(script.encode()).digest()).decode() + "'"
+
+
+def _page() -> tuple[bytes, list[str]]:
+    """viser's page with the app's script added, and the hashes of its inline scripts."""
+    root = Path(viser.__file__).parent / "client" / "build" / "index.html"
+    html = root.read_text(encoding="utf-8")
+    scripts = [m.group(1) for m in re.finditer(r"<script[^>]*>(.*?)</script>", html, re.S)]
+    html = html.replace("</head>", f"<script>{CLIENT_SCRIPT}</script></head>", 1)
+    return html.encode("utf-8"), [_hash(s) for s in [*scripts, CLIENT_SCRIPT]]
+
+
+def content_security_policy(script_hashes: list[str]) -> str:
+    """The policy of every page: scripts only by hash (and what they load, for viser's
+    bootstrap inserts its bundle), styles inline (the GUI toolkit sets them), connections to
+    this server, no plugins, no framing."""
+    return "; ".join(
+        [
+            "default-src 'self'",
+            # MDX (viser's markdown) compiles with new Function; WebAssembly decodes the bundle.
+            "script-src "
+            + " ".join(script_hashes)
+            + " 'strict-dynamic' 'unsafe-eval' 'wasm-unsafe-eval'",
+            "style-src 'self' 'unsafe-inline'",
+            "img-src 'self' data: blob:",
+            "font-src 'self' data:",
+            "connect-src 'self' data:",  # the bootstrap fetches its decoder from a data: URL
+            "worker-src 'self' blob:",
+            "object-src 'none'",
+            "base-uri 'none'",
+            "frame-ancestors 'none'",
+            "form-action 'self'",
+        ]
+    )
+
+
+@dataclass
+class RequestGuard:
+    """Who may open the page and the websocket of one server.
+
+    Parameters
+    ----------
+    host : str
+        The interface the server listens on; on a loopback one, the Host header must be a
+        loopback name.
+    token : str or None
+        The secret every request must carry; None for none (loopback only, see
+        :func:`app.main.serve`).
+    allowed_origins : set of str
+        Origins (``scheme://host:port``) allowed besides the page's own.
+    """
+
+    host: str
+    token: str | None = None
+    allowed_origins: frozenset = frozenset()
+    _page: bytes = field(init=False, repr=False)
+    _page_gzip: bytes = field(init=False, repr=False)
+    _policy: str = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        self._page, hashes = _page()
+        self._page_gzip = gzip.compress(self._page)
+        self._policy = content_security_policy(hashes)
+        self.allowed_origins = frozenset(o.rstrip("/").lower() for o in self.allowed_origins)
+
+    # ------------------------------------------------------------------ checks
+    def refusal(self, request) -> str | None:
+        """Why ``request`` is refused, None when it may go on."""
+        headers = request.headers
+        host = headers.get("Host", "")
+        if self.host in LOOPBACK_HOSTS and _hostname(host) not in LOOPBACK_HOSTS:
+            return f"this server answers only to its own address, not {host!r}"
+        if headers.get("Upgrade", "").lower() == "websocket":
+            origin = headers.get("Origin")
+            if origin is not None and not self._same_origin(origin, host):
+                return f"connections from {origin!r} are not allowed"
+        if self.token is not None and not self._has_token(request):
+            return "a valid token is required: open the address printed when the server started"
+        return None
+
+    def _same_origin(self, origin: str, host: str) -> bool:
+        origin = origin.rstrip("/").lower()
+        return origin in self.allowed_origins or origin in (
+            f"http://{host}".lower(),
+            f"https://{host}".lower(),
+        )
+
+    def _has_token(self, request) -> bool:
+        given = parse_qs(urlsplit(request.path).query).get("token", [None])[0]
+        if given is None:
+            given = _cookie(request.headers.get("Cookie", ""), TOKEN_COOKIE)
+        return given is not None and hmac.compare_digest(given.encode(), self.token.encode())
+
+    # ------------------------------------------------------------------ answers
+    def wrap(self, process_request: Callable) -> Callable:
+        """viser's request hook with the checks and the headers of this guard."""
+
+        def process(connection, request):
+            why = self.refusal(request)
+            if why is not None:
+                return self._answer(
+                    http.HTTPStatus.FORBIDDEN, why.encode(), "text/plain; charset=utf-8"
+                )
+            if request.headers.get("Upgrade", "").lower() == "websocket":
+                return None
+            path = urlsplit(request.path).path
+            if path in ("/", "/index.html"):
+                gz = "gzip" in request.headers.get("Accept-Encoding", "")
+                response = self._answer(
+                    http.HTTPStatus.OK,
+                    self._page_gzip if gz else self._page,
+                    "text/html; charset=utf-8",
+                    {"Content-Encoding": "gzip" if gz else "identity", "Cache-Control": "no-store"},
+                )
+            else:
+                response = process_request(connection, request)
+                if response is None:
+                    return None
+                self._secure(response.headers)
+            if self.token is not None and "token=" in request.path:
+                response.headers["Set-Cookie"] = (
+                    f"{TOKEN_COOKIE}={self.token}; HttpOnly; SameSite=Strict; Path=/"
+                )
+            return response
+
+        return process
+
+    def _answer(self, status, body: bytes, mime: str, extra: dict | None = None) -> Response:
+        headers = Headers({"Content-Type": mime, "Content-Length": str(len(body)), **(extra or {})})
+        self._secure(headers)
+        return Response(status.value, status.phrase, headers, body)
+
+    def _secure(self, headers: Headers) -> None:
+        headers["Content-Security-Policy"] = self._policy
+        headers["X-Frame-Options"] = "DENY"
+        headers["X-Content-Type-Options"] = "nosniff"
+        headers["Referrer-Policy"] = "no-referrer"
+
+
+def _hostname(host_header: str) -> str:
+    """The host name of a Host header (without the port; IPv6 in brackets kept)."""
+    if host_header.startswith("["):
+        return host_header.split("]")[0] + "]"
+    return host_header.rsplit(":", 1)[0].lower()
+
+
+def _cookie(header: str, name: str) -> str | None:
+    for part in header.split(";"):
+        key, _, value = part.strip().partition("=")
+        if key == name:
+            return value
+    return None
+
+
+# ---------------------------------------------------------------------- uploads
+
+
+@dataclass
+class UploadGuard:
+    """Bounds on uploads: a file's declared size, and the bytes in flight per client and
+    in total.  ``refused(client_id, filename, reason)`` is told of every refusal."""
+
+    max_bytes: int
+    max_per_client: int
+    max_total: int
+    refused: Callable[[int, str, str], None] = lambda client_id, name, why: None
+    _lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
+
+    def in_flight(self, states: dict, client_id: int | None = None) -> int:
+        """Declared bytes of the transfers under way (of one client, or of all)."""
+        return sum(
+            s["total_bytes"]
+            for s in states.values()
+            if client_id is None or s["client_id"] == client_id
+        )
+
+    def admit(self, gui_api, client_id: int, message) -> str | None:
+        """Why the upload ``message`` announces is refused (None when it may start)."""
+        size = int(message.size_bytes)
+        mb = 2**20
+        if size > self.max_bytes:
+            return (
+                f"{message.filename} has {size / mb:.1f} MB, more than the "
+                f"{self.max_bytes // mb} MB accepted; nothing was opened"
+            )
+        with self._lock:
+            if self.in_flight(gui_api._current_file_upload_states) + size > self.max_per_client:
+                return "another upload of this page is still under way; wait for it to finish"
+            if self.in_flight(_all_transfers(self)) + size > self.max_total:
+                return "the server is busy with other uploads; try again in a moment"
+        return None
+
+
+def _all_transfers(guard: UploadGuard) -> dict:
+    """The transfers under way on every client that ``guard`` watches."""
+    out = {}
+    for api, g in list(_UPLOADS.values()):
+        if g is guard:
+            out.update(api._current_file_upload_states)
+    return out
+
+
+# ---------------------------------------------------------------------- installation
+
+_lock = threading.Lock()
+_next: tuple[RequestGuard, UploadGuard] | None = None
+_serve = _ws_server.serve
+_start = _gui_api.GuiApi._handle_file_transfer_start
+#: The GUI API of each guarded client and its upload guard, by id of the API.
+_UPLOADS: dict[int, tuple[object, UploadGuard]] = {}
+
+
+def _guarded_serve(handler, host, port, *args, process_request=None, **kwargs):
+    guards = _next
+    if guards is not None and process_request is not None:
+        process_request = guards[0].wrap(process_request)
+    return _serve(handler, host, port, *args, process_request=process_request, **kwargs)
+
+
+def _guarded_start(self, client_id, message):
+    entry = _UPLOADS.get(id(self))
+    if entry is not None:
+        guard = entry[1]
+        why = guard.admit(self, client_id, message)
+        if why is not None:
+            guard.refused(client_id, message.filename, why)
+            return None
+    return _start(self, client_id, message)
+
+
+_ws_server.serve = _guarded_serve
+_gui_api.GuiApi._handle_file_transfer_start = _guarded_start
+
+
+@contextlib.contextmanager
+def serving(requests: RequestGuard, uploads: UploadGuard):
+    """Guard the viser server started inside this context (one at a time)."""
+    global _next
+    with _lock:
+        _next = (requests, uploads)
+        try:
+            yield
+        finally:
+            _next = None
+
+
+def guard_uploads(client, uploads: UploadGuard) -> None:
+    """Apply ``uploads`` to the uploads of one client (a viser ClientHandle)."""
+    _UPLOADS[id(client.gui)] = (client.gui, uploads)
+
+
+def forget_client(client) -> None:
+    """Drop a disconnected client from the upload bookkeeping."""
+    _UPLOADS.pop(id(client.gui), None)
