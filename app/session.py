@@ -7,6 +7,7 @@ from hybridpm.model.design import Design
 from . import layout
 from .binding import Binder
 from .jobs import Scheduler
+from .shared import Shared
 from .state.session import SessionState
 from .surface import Surface
 from .views.base import Context, View
@@ -28,6 +29,9 @@ class Session:
         The construction to start with.
     seed : int, optional
         Seed of the demonstration's random motions.
+    shared : Shared, optional
+        What the server's sessions share (its optimisation engine); by default the
+        session has its own, freed when it closes.
     """
 
     def __init__(
@@ -36,13 +40,18 @@ class Session:
         scheduler: Scheduler,
         design: Design = DEFAULT_DESIGN,
         seed: int | None = None,
+        shared: Shared | None = None,
     ):
         self.surface = surface
+        self._own = shared is None
+        self.shared = Shared() if shared is None else shared
         self.state = SessionState(design, scheduler, seed=seed, batch=surface.batch)
         self.binder = Binder(self.state.owner, scheduler)
         self.state.subscribe("notice", lambda change: surface.notify(*change.detail))
         with self.state.changing():
-            self.views = layout.build(Context(self.state, surface, self.binder, scheduler))
+            self.views = layout.build(
+                Context(self.state, surface, self.binder, scheduler, self.shared)
+            )
         self.state.say("Ready: platform at the reset position")
 
     def view(self, cls: type[View]) -> View:
@@ -54,5 +63,7 @@ class Session:
         return self.state.closed
 
     def close(self) -> None:
-        """Free the session: its players and timed calls stop."""
+        """Free the session: its players, timed calls and background jobs stop."""
         self.state.close()
+        if self._own:
+            self.shared.close()

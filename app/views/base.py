@@ -7,18 +7,20 @@ from dataclasses import dataclass
 
 from ..binding import Binder
 from ..jobs import Scheduler
+from ..shared import Shared
 from ..state.session import Change, SessionState
 from ..surface import Surface
 
 
 @dataclass
 class Context:
-    """The parts of a session a view is built with."""
+    """The parts of a session a view is built with, and what the server's sessions share."""
 
     state: SessionState
     surface: Surface
     binder: Binder
     scheduler: Scheduler
+    shared: Shared
 
 
 class View:

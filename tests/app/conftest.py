@@ -8,7 +8,9 @@ import viser
 
 from app.jobs import Scheduler
 from app.session import Session
+from app.shared import Shared
 from app.surface import Surface
+from hybridpm.engine import Engine
 
 
 class Recorded:
@@ -40,18 +42,47 @@ def recorded() -> Recorded:
 
 
 @pytest.fixture
-def session(viser_server, scheduler, recorded):
-    """A fresh session drawn on the server's own GUI and scene (no browser)."""
-    surface = Surface(
-        viser_server.gui,
-        viser_server.scene,
-        viser_server.atomic,
-        lambda title, text, color: recorded.notices.append((title, text, color)),
-        lambda name, data: recorded.downloads.append((name, data)),
-    )
-    s = Session(surface, scheduler, seed=0)
+def shared():
+    """What a server's sessions share, with a serial engine (no cluster starts); its
+    ``made`` lists the engines it started."""
+    made: list[Engine] = []
+
+    def serial() -> Engine:
+        made.append(Engine(workers=1))
+        return made[-1]
+
+    s = Shared(serial)
+    s.made = made
     yield s
     s.close()
+
+
+@pytest.fixture
+def make_session(viser_server, scheduler, recorded, shared):
+    """Makes sessions drawn on the server's own GUI and scene (no browser), sharing
+    ``shared`` as a server's sessions do; all are closed at the end."""
+    made: list[Session] = []
+
+    def make() -> Session:
+        surface = Surface(
+            viser_server.gui,
+            viser_server.scene,
+            viser_server.atomic,
+            lambda title, text, color: recorded.notices.append((title, text, color)),
+            lambda name, data: recorded.downloads.append((name, data)),
+        )
+        made.append(Session(surface, scheduler, seed=0, shared=shared))
+        return made[-1]
+
+    yield make
+    for s in made:
+        s.close()
+
+
+@pytest.fixture
+def session(make_session):
+    """A fresh session drawn on the server's own GUI and scene (no browser)."""
+    return make_session()
 
 
 @pytest.fixture(scope="module")
