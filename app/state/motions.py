@@ -12,6 +12,7 @@ import numpy as np
 from hybridpm.io.ikd import IKDData
 from hybridpm.kinematics.motion import quintic_blend, random_segment, safe_poses
 from hybridpm.model.design import Design
+from hybridpm.optimize import Task
 
 #: Samples per second of the demonstration's segments.
 DEMO_RATE = 30.0
@@ -19,6 +20,10 @@ DEMO_RATE = 30.0
 RETURN_SECONDS = 2.0
 #: Segments that may fail in a row (no safe target found) before the demonstration gives up.
 MAX_FAILED_SEGMENTS = 3
+#: Seconds each untimed pose of a design task is shown in its replay, and the most an
+#: untimed part (a pose list, a workspace grid) takes: more poses are shown faster.
+TASK_POSE_SECONDS = 0.25
+TASK_PART_SECONDS = 15.0
 
 
 class DemoStuck(Exception):
@@ -72,7 +77,26 @@ class DemoMotion:
         self._path, self._t0 = path, t_start
 
 
-class ReplayMotion:
+class Timeline:
+    """Poses shown at given times from 0: ``times`` (M,) and ``poses`` (M, 6)."""
+
+    times: np.ndarray
+    poses: np.ndarray
+
+    @property
+    def duration(self) -> float:
+        return float(self.times[-1])
+
+    @property
+    def last(self) -> int:
+        return len(self.times) - 1
+
+    def index_at(self, t: float) -> int:
+        """The last sample at or before time ``t`` (the first one before 0)."""
+        return min(max(int(np.searchsorted(self.times, t, side="right")) - 1, 0), self.last)
+
+
+class ReplayMotion(Timeline):
     """The samples of an ``.ikd`` file at their recorded times, from 0.
 
     Attributes
@@ -93,14 +117,40 @@ class ReplayMotion:
         self.times = data.times - data.times[0]
         self.poses = data.poses
 
-    @property
-    def duration(self) -> float:
-        return float(self.times[-1])
 
-    @property
-    def last(self) -> int:
-        return len(self.times) - 1
+class TaskMotion(Timeline):
+    """Every pose of a design task in order, on a time line, ending at one chosen pose.
 
-    def index_at(self, t: float) -> int:
-        """The last sample at or before time ``t`` (the first one before 0)."""
-        return min(max(int(np.searchsorted(self.times, t, side="right")) - 1, 0), self.last)
+    The timed parts of the task (its trajectory, its recording) keep their own times; the
+    other poses (the explicit list, the workspace grid) are shown one after the other,
+    :data:`TASK_POSE_SECONDS` each, a part lasting at most :data:`TASK_PART_SECONDS`.
+
+    Attributes
+    ----------
+    task : hybridpm.optimize.Task
+    end : int
+        The index into ``task.poses`` shown when the motion is over (a worst pose).
+    times : array (N,)
+        Seconds from the start at which each task pose is shown.
+    poses : array (N, 6)
+        The task's poses (mm and radians).
+    """
+
+    def __init__(self, task: Task, end: int):
+        if not 0 <= end < len(task.poses):
+            raise ValueError(f"pose index {end} outside 0..{len(task.poses) - 1}")
+        self.task, self.end = task, int(end)
+        timed = {m.name: m.trajectory.times for m in task.motions}
+        parts, offset = [], 0.0
+        for name, start, stop in task.sources:
+            n = stop - start
+            if name in timed:
+                t = timed[name] - timed[name][0]
+                step = t[-1] / (n - 1) if n > 1 else TASK_POSE_SECONDS
+            else:
+                step = min(TASK_POSE_SECONDS, TASK_PART_SECONDS / n)
+                t = step * np.arange(n)
+            parts.append(offset + t)
+            offset += t[-1] + step
+        self.times = np.concatenate(parts)
+        self.poses = task.poses

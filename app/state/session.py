@@ -1,16 +1,19 @@
 """The state of one browser tab, without any GUI: :class:`SessionState`.
 
 It owns the design, the current :class:`~app.state.pose.PoseState`, the recording, the log
-and the demonstration and replay players, and tells its subscribers what changed.  Views
-subscribe to the kinds of :class:`Change` they show and write their own handles; they
-change the state only through its methods.  Subscribers run in the thread that made the
+and the players of the demonstration, of a file's replay and of a design task's replay, and
+tells its subscribers what changed.  Views subscribe to the kinds of :class:`Change` they
+show and write their own handles; they change the state only through its methods.  Subscribers run in the thread that made the
 change, holding the session lock, inside one ``batch()`` (the app's atomic GUI update).
 
 Kinds of change: ``"design"`` (before the pose it moves), ``"pose"`` (every new pose;
 ``source`` says who moved it), ``"settled"`` (the pose for the heavier analyses, at most
 every :data:`SETTLE_INTERVAL`, always ending on the latest), ``"load"`` (the mass
 properties), ``"log"``, ``"notice"`` (a message for a notification), ``"recording"``,
-``"file"``, ``"demo"`` and ``"replay"``.
+``"file"``, ``"demo"``, ``"replay"`` and ``"task"``.
+
+Over 400 lines: it is the one class every change of a session goes through (one lock, one
+notification path), and each player's part is short.
 """
 
 from __future__ import annotations
@@ -34,7 +37,7 @@ from hybridpm.model.units import actuators_to_display, pose_to_display
 from ..jobs import Coalescer, Owner, Player, Scheduler
 from .load import LABELS as LOAD_LABELS
 from .load import MassInputs
-from .motions import DEMO_RATE, DemoMotion, DemoStuck, ReplayMotion
+from .motions import DEMO_RATE, DemoMotion, DemoStuck, ReplayMotion, TaskMotion
 from .pose import PoseState, pose_ranges
 
 #: Seconds between two "settled" changes (the heavier analyses) while the pose moves.
@@ -55,6 +58,7 @@ _STOPS_DEMO = {
     "reset": "reset",
     "sweep": "sweep sample shown",
     "replay": "replay",
+    "task": "task replay",
 }
 _CONSTRUCTION = {
     "inner_radius": "Inner radius",
@@ -123,6 +127,11 @@ class SessionState:
         self.replay_player = Player(
             scheduler, self.owner, self._replay_frame, REPLAY_RATE, on_end=self._replay_ended
         )
+        self.task_motion: TaskMotion | None = None
+        self.task_index = 0
+        self.task_player = Player(
+            scheduler, self.owner, self._task_frame, REPLAY_RATE, on_end=self._task_ended
+        )
 
     # ------------------------------------------------------------ reading
     @property
@@ -187,7 +196,7 @@ class SessionState:
 
         ``actuators`` are the actuator values of the pose when the caller knows them (an
         actuator move); ``source`` names the mover ("user", "demo", "replay", "actuators",
-        "sweep", "reset", "design").  A user's pose must be finite and within
+        "sweep", "reset", "design", "task").  A user's pose must be finite and within
         :func:`~app.state.pose.pose_ranges`, else ValueError and nothing changes.
         """
         pose = np.array(pose, dtype=float)
@@ -208,6 +217,8 @@ class SessionState:
                 self.stop_demo(_STOPS_DEMO[source])
             if source != "replay" and self.replay_player.running:
                 self.pause("the pose was changed")
+            if source != "task" and self.task_player.running:
+                self.stop_task("the pose was changed")
             self.pose_state = PoseState.of(self.design, pose, actuators)
             if self.sampling:
                 self._record()
@@ -463,6 +474,50 @@ class SessionState:
         self.say(f"Replay of {self.replay.name} finished")
         self._emit("replay")
 
+    # ------------------------------------------------------------ task replay
+    @property
+    def task_playing(self) -> bool:
+        return self.task_player.running
+
+    def play_task(self, motion: TaskMotion) -> None:
+        """Move the platform through the poses of a design task at its times (pose source
+        "task"), then to the pose ``motion.end``; any other pose change stops it."""
+        with self.changing():
+            self.stop_task("restarted")
+            self.task_motion = motion
+            self.say(
+                f"Task replay ({motion.task.name}): {len(motion.times)} poses over "
+                f"{motion.duration:.1f} s"
+            )
+            self._show_task_pose(0)
+            self.task_player.start()
+            self._emit("task")
+
+    def stop_task(self, why: str = "") -> None:
+        """Stop the task's replay; the platform stays where it is."""
+        with self.changing():
+            if not self.task_player.running:
+                return
+            self.task_player.stop()
+            self.say("Task replay stopped" + (f" ({why})" if why else ""))
+            self._emit("task")
+
+    def _show_task_pose(self, index: int) -> None:
+        self.task_index = int(index)
+        self.set_pose(self.task_motion.poses[self.task_index], source="task")
+
+    def _task_frame(self, t: float) -> bool:
+        index = self.task_motion.index_at(t)
+        if index > self.task_index:
+            self._show_task_pose(index)
+        return self.task_index < self.task_motion.last
+
+    def _task_ended(self) -> None:
+        motion = self.task_motion
+        self._show_task_pose(motion.end)
+        self.say(f"Task replay ({motion.task.name}) finished; showing pose {motion.end}")
+        self._emit("task")
+
     # ------------------------------------------------------------ closing
     def close(self) -> None:
         """Stop every player and timed call; the session ignores everything after this."""
@@ -470,4 +525,4 @@ class SessionState:
             self.closed = True
             self.demo_player.stop()
             self.replay_player.stop()
-
+            self.task_player.stop()
