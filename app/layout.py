@@ -16,6 +16,7 @@ from .views.accuracy import AccuracyView
 from .views.actuators import ActuatorsView
 from .views.base import Context, View
 from .views.construction import ConstructionView
+from .views.design import DesignView
 from .views.dynamics import DynamicsView
 from .views.efforts import EffortsView
 from .views.figures import FiguresView
@@ -62,7 +63,7 @@ MODES = (
             SweepView,
         ),
     ),
-    Mode("Design", viser.Icon.TOPOLOGY_STAR_RING, (SynthesisView,)),
+    Mode("Design", viser.Icon.TOPOLOGY_STAR_RING, (SynthesisView, DesignView)),
     Mode("Data", viser.Icon.DATABASE, (FileView, ReplayView)),
     Mode("Help", viser.Icon.HELP, (HelpView,)),
 )
