@@ -44,6 +44,12 @@ time; the efforts that hold the platform show live under the readouts.
 **Synthesis**: CASSoM structural synthesis from the DOF of the workspace and of the
 mechanism and the platforms used.
 
+**Optimise**: open a task file (JSON, see docs/optimize.md) or build a task from the
+recording and a box about the current pose, then *Run*: the Pareto front of the chosen
+objectives appears as a chart; pick a design and *Apply to the construction* to see the task
+replayed on it, ending at its worst pose. One optimisation runs at a time on a server; *Cancel*
+keeps the front found so far.
+
 **Workspace**: the reachable positions at the current orientation, with their volume, the
 accuracy ellipsoid at the platform and the yaw range.
 
