@@ -309,7 +309,7 @@ class DesignView(View):
                 "designs evaluated",
                 axis_label(name),
             )
-            title = f"{axis_label(name)}: best so far"
+            title = f"{y_label}: best so far"
         else:
             x, y = self.x_axis.value, self.y_axis.value
             data, x_label, y_label = front_chart(result, x, y, i), axis_label(x), axis_label(y)
@@ -338,21 +338,26 @@ class DesignView(View):
         i = self.picked()
         if i is None:
             return
-        chosen, task = self.result.front[i], self.result.task
-        self.state.set_design(chosen.design)
-        self.state.say(f"Design {i + 1} of the front applied: {design_text(chosen)}")
-        self.state.play_task(TaskMotion(task, chosen.worst_pose))
+        chosen = self._apply_design(i)
+        self.state.play_task(TaskMotion(self.result.task, chosen.worst_pose))
 
     def show_worst(self) -> None:
         """Apply the picked design (if it is not the construction) and show its worst pose."""
         i = self.picked()
         if i is None:
             return
-        chosen, task = self.result.front[i], self.result.task
+        task = self.result.task
         self.state.stop_task("worst pose shown")
-        self.state.set_design(chosen.design)
+        chosen = self._apply_design(i)
         self.state.set_pose(task.poses[chosen.worst_pose], source="task")
         self.state.say(f"Worst pose of design {i + 1}: {worst_text(chosen, task)}")
+
+    def _apply_design(self, i: int):
+        chosen = self.result.front[i]
+        if chosen.design != self.state.design:
+            self.state.set_design(chosen.design)
+            self.state.say(f"Design {i + 1} of the front applied: {design_text(chosen)}")
+        return chosen
 
 
 def _whole(value):
