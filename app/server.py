@@ -12,6 +12,7 @@ from hybridpm import Design
 from . import viser_hooks
 from .jobs import Scheduler
 from .session import DEFAULT_DESIGN, Session
+from .shared import Shared
 from .surface import Surface
 from .text import plain
 from .views.replay import MAX_BYTES
@@ -45,6 +46,9 @@ class HybridApp:
         Web origins allowed to open the websocket besides the page's own.
     max_sessions : int
         Tabs served at once; another tab gets a page saying the server is full.
+    shared : Shared, optional
+        What the sessions share (the optimisation engine, started by the first run); by
+        default a local dask cluster sized to the machine.  Closed by :meth:`stop`.
     """
 
     def __init__(
@@ -56,6 +60,7 @@ class HybridApp:
         token: str | None = None,
         allowed_origins=(),
         max_sessions: int = MAX_SESSIONS,
+        shared: Shared | None = None,
     ):
         self.design = design
         self.token = token
@@ -65,6 +70,7 @@ class HybridApp:
         self._admitted: set[int] = set()
         self._lock = threading.Lock()
         self.scheduler = Scheduler()
+        self.shared = Shared() if shared is None else shared
         self.requests = viser_hooks.RequestGuard(host, token, frozenset(allowed_origins))
         self.uploads = viser_hooks.UploadGuard(
             MAX_BYTES, MAX_UPLOADS_PER_CLIENT, MAX_UPLOADS_TOTAL, self._upload_refused
@@ -101,7 +107,9 @@ class HybridApp:
             client.gui.add_markdown(FULL.format(n=self.max_sessions))
             return
         viser_hooks.guard_uploads(client, self.uploads)
-        session = Session(Surface.of_client(client), self.scheduler, self.design)
+        session = Session(
+            Surface.of_client(client), self.scheduler, self.design, shared=self.shared
+        )
         with self._lock:
             if client.client_id in self._admitted:
                 self.sessions[client.client_id] = session
@@ -126,12 +134,13 @@ class HybridApp:
             client.add_notification("File not opened", plain(why))
 
     def stop(self) -> None:
-        """Close every session and stop the server."""
+        """Close every session, stop the shared engine and the server."""
         with self._lock:
             sessions = list(self.sessions.values())
             self.sessions.clear()
             self._admitted.clear()
         for session in sessions:
             session.close()
+        self.shared.close()
         self.scheduler.stop()
         self.server.stop()
