@@ -264,8 +264,10 @@ class Simulation:
         q_cmd, qd_cmd = hermite(traj.times, ref.positions, ref.rates, t)
         position_noise, rate_noise = self._noise
         if np.any(position_noise) or np.any(rate_noise):
-            q_cmd = q_cmd - self._rng.normal(0.0, 1.0, q_cmd.shape) * position_noise
-            qd_cmd = qd_cmd - self._rng.normal(0.0, 1.0, qd_cmd.shape) * rate_noise
+            # One draw per step for both readings, so chunks of any size draw the same noise.
+            noise = self._rng.normal(0.0, 1.0, (t.size, 2, q_cmd.shape[1]))
+            q_cmd = q_cmd - noise[:, 0] * position_noise
+            qd_cmd = qd_cmd - noise[:, 1] * rate_noise
         ctrl = kp * q_cmd + kd * qd_cmd
         if self.controller != "pd":
             # An effort is held over its step: the feedforward of the step's midpoint

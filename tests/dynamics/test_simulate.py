@@ -155,6 +155,9 @@ def test_sensor_noise_is_seeded_and_shakes_the_efforts():
     clean = simulate(DEFAULT, MASS, traj)
     np.testing.assert_array_equal(a.efforts, b.efforts)
     assert not np.array_equal(a.efforts, c.efforts)
+    # The same noise whatever the chunks: the app steps in chunks of its own.
+    chunked = Simulation(DEFAULT, MASS, traj, seed=5, **noise).run(chunk=37)
+    np.testing.assert_array_equal(chunked.efforts, a.efforts)
     # At rest the clean efforts hold still; the noisy ones jump from step to step by about
     # Kp times the position noise.
     assert np.abs(np.diff(clean.efforts[50:], axis=0)).max() < 1e-3
