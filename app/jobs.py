@@ -8,7 +8,9 @@ server:
   (a typed value applied once the typing pauses) and the frames of a :class:`Player`
   (the demonstration, a replay, a simulation played back);
 - a :class:`Job` runs one long computation on a thread of its own, with progress and
-  cancellation, and publishes only the latest request's result.
+  cancellation, and publishes only the latest request's result;
+- a :class:`Turn` lets one job at a time use what cannot be shared (MuJoCo's process-wide
+  warning handler), the others waiting cancellably for their turn.
 
 Timed calls and job results run holding the session lock of their owner and are skipped
 once the owner is closed, so a view never sees a half-made change.  Frames run late when
@@ -18,6 +20,7 @@ motion keeps its speed and shape at a lower frame rate.  Nothing here imports vi
 
 from __future__ import annotations
 
+import contextlib
 import heapq
 import itertools
 import logging
@@ -336,6 +339,34 @@ class Job:
     def _show_progress(self) -> None:
         if self._on_progress is not None:
             self._on_progress(self._fraction)
+
+
+class Turn:
+    """One holder at a time, across every session and thread of the process.
+
+    :meth:`hold` waits for the turn calling ``waiting()`` every ``poll`` seconds meanwhile:
+    a job passes a call of its progress callback, so it can say that it waits and still be
+    cancelled (``waiting`` raising :class:`Cancelled` gives up the wait).
+    """
+
+    def __init__(self, poll: float = 0.05):
+        self.poll = float(poll)
+        self._lock = threading.Lock()
+
+    @property
+    def busy(self) -> bool:
+        """True while someone holds the turn."""
+        return self._lock.locked()
+
+    @contextlib.contextmanager
+    def hold(self, waiting: Callable[[], None] = lambda: None):
+        """Hold the turn for the block, waiting for it first if need be."""
+        while not self._lock.acquire(timeout=self.poll):
+            waiting()
+        try:
+            yield
+        finally:
+            self._lock.release()
 
 
 class Player:

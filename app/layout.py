@@ -26,6 +26,9 @@ from .views.pose import PoseView
 from .views.readouts import ReadoutsView
 from .views.replay import ReplayView
 from .views.scene import SceneView
+from .views.simcharts import SimulationChartsView
+from .views.simulate import SimulateView
+from .views.simwatch import SimulationWatchView
 from .views.sweep import SweepView
 from .views.synthesis import SynthesisView
 from .views.workspace import WorkspaceView, YawRangeView
@@ -61,6 +64,11 @@ MODES = (
             DynamicsView,
             SweepView,
         ),
+    ),
+    Mode(
+        "Simulate",
+        viser.Icon.ROBOT,
+        (SimulateView, Tab("Watch", viser.Icon.EYE, (SimulationWatchView, SimulationChartsView))),
     ),
     Mode("Design", viser.Icon.TOPOLOGY_STAR_RING, (SynthesisView,)),
     Mode("Data", viser.Icon.DATABASE, (FileView, ReplayView)),

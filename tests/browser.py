@@ -1,4 +1,5 @@
-"""Helpers for the browser tests: the app in-process and headless Chromium via Playwright."""
+"""Helpers for the app's tests: waiting for a condition, a clock moved by hand and, for the
+browser tests, the app in-process and headless Chromium via Playwright."""
 
 from __future__ import annotations
 
@@ -20,6 +21,16 @@ CHROMIUM_ARGS = [
 ]
 # Console noise of headless software rendering, not errors of the app.
 HARMLESS_CONSOLE = ("WebGL", "GPU stall", "swiftshader", "Automatic fallback to software")
+
+
+class FakeClock:
+    """A monotonic clock the test moves by hand."""
+
+    def __init__(self):
+        self.now = 100.0
+
+    def __call__(self) -> float:
+        return self.now
 
 
 def wait_for(

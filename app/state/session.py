@@ -1,8 +1,9 @@
 """The state of one browser tab, without any GUI: :class:`SessionState`.
 
-It owns the design, the current :class:`~app.state.pose.PoseState`, the recording, the log
-and the demonstration and replay players, and tells its subscribers what changed.  Views
-subscribe to the kinds of :class:`Change` they show and write their own handles; they
+It owns the design, the current :class:`~app.state.pose.PoseState`, the recording, the log,
+the demonstration and replay players and the simulation playback
+(:class:`~app.state.simulation.SimulationPlayback`), and tells its subscribers what changed.
+Views subscribe to the kinds of :class:`Change` they show and write their own handles; they
 change the state only through its methods.  Subscribers run in the thread that made the
 change, holding the session lock, inside one ``batch()`` (the app's atomic GUI update).
 
@@ -10,7 +11,8 @@ Kinds of change: ``"design"`` (before the pose it moves), ``"pose"`` (every new 
 ``source`` says who moved it), ``"settled"`` (the pose for the heavier analyses, at most
 every :data:`SETTLE_INTERVAL`, always ending on the latest), ``"load"`` (the mass
 properties), ``"log"``, ``"notice"`` (a message for a notification), ``"recording"``,
-``"file"``, ``"demo"`` and ``"replay"``.
+``"file"``, ``"demo"``, ``"replay"`` and ``"simulation"`` (see
+:class:`~app.state.simulation.SimulationPlayback`).
 """
 
 from __future__ import annotations
@@ -36,6 +38,7 @@ from .load import LABELS as LOAD_LABELS
 from .load import MassInputs
 from .motions import DEMO_RATE, DemoMotion, DemoStuck, ReplayMotion
 from .pose import PoseState, pose_ranges
+from .simulation import SimulationPlayback
 
 #: Seconds between two "settled" changes (the heavier analyses) while the pose moves.
 SETTLE_INTERVAL = 0.1
@@ -55,6 +58,7 @@ _STOPS_DEMO = {
     "reset": "reset",
     "sweep": "sweep sample shown",
     "replay": "replay",
+    "simulation": "simulation playback",
 }
 _CONSTRUCTION = {
     "inner_radius": "Inner radius",
@@ -123,6 +127,9 @@ class SessionState:
         self.replay_player = Player(
             scheduler, self.owner, self._replay_frame, REPLAY_RATE, on_end=self._replay_ended
         )
+        self.simulation = SimulationPlayback(
+            self, lambda detail: self._emit("simulation", detail=detail)
+        )
 
     # ------------------------------------------------------------ reading
     @property
@@ -186,8 +193,8 @@ class SessionState:
         """Move the platform to ``pose`` (design unit and radians).
 
         ``actuators`` are the actuator values of the pose when the caller knows them (an
-        actuator move); ``source`` names the mover ("user", "demo", "replay", "actuators",
-        "sweep", "reset", "design").  A user's pose must be finite and within
+        actuator move); ``source`` names the mover ("user", "demo", "replay", "simulation",
+        "actuators", "sweep", "reset", "design").  A user's pose must be finite and within
         :func:`~app.state.pose.pose_ranges`, else ValueError and nothing changes.
         """
         pose = np.array(pose, dtype=float)
@@ -208,6 +215,7 @@ class SessionState:
                 self.stop_demo(_STOPS_DEMO[source])
             if source != "replay" and self.replay_player.running:
                 self.pause("the pose was changed")
+            self.simulation.pose_changed(source)
             self.pose_state = PoseState.of(self.design, pose, actuators)
             if self.sampling:
                 self._record()
@@ -336,6 +344,7 @@ class SessionState:
                 return True
             if self.replay_player.running:
                 self.pause("demonstration")
+            self.simulation.pause("demonstration")
             try:
                 self._demo = DemoMotion(self.design, self.pose, self._rng)
             except DemoStuck as exc:
@@ -427,6 +436,7 @@ class SessionState:
                 return
             if self.demo_player.running:
                 self.stop_demo("replay")
+            self.simulation.pause("replay")
             if self.replay_index >= self.replay.last:
                 self._show_sample(0)
             self.say(f"Replay of {self.replay.name} from {self.replay.times[self.replay_index]:.2f} s")
@@ -470,4 +480,5 @@ class SessionState:
             self.closed = True
             self.demo_player.stop()
             self.replay_player.stop()
+            self.simulation.player.stop()
 

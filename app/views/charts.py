@@ -53,7 +53,7 @@ def add_actuator_chart(gui, title: str, x_label: str):
 
 
 def chart_data(x: np.ndarray, values: np.ndarray) -> tuple[np.ndarray, ...]:
-    """Chart data (x, six series) from x (M,) and display values (M, 6), thinned to at most
+    """Chart data (x, k series) from x (M,) and display values (M, k), thinned to at most
     :data:`MAX_POINTS` evenly spread points that keep the last one."""
     if len(x) > MAX_POINTS:
         keep = np.unique(np.linspace(0, len(x) - 1, MAX_POINTS).round().astype(int))

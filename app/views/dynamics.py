@@ -71,6 +71,27 @@ def _plot(gui, title: str, names, unit: str):
     )
 
 
+def check_samples(n):
+    """``n`` (the Samples box); ValueError above :data:`MAX_SAMPLES`."""
+    if isinstance(n, int) and n > MAX_SAMPLES:
+        raise ValueError(
+            f"samples must be at most {MAX_SAMPLES:,} in the app, got {n:,} "
+            "(the hybridpm command line takes more)"
+        )
+    return n
+
+
+def recorded_trajectory(recording, n: int) -> Trajectory:
+    """A trajectory of ``n`` samples through the poses of the session's recording;
+    ValueError when it holds fewer than two."""
+    if len(recording) < 2:
+        raise ValueError(
+            f"the recording holds {len(recording)} sample(s); record at least 2 with "
+            "Sample data in the Record tab"
+        )
+    return from_samples(recording.times, recording.poses, n)
+
+
 def peak_table(result: DynamicsResult) -> str:
     """Markdown table of every actuator's peak effort, its time and its peak speed."""
     peaks, speeds = result.peak_efforts, result.peak_rates
@@ -179,12 +200,7 @@ class DynamicsView(View):
         """The chosen motion from the parameter inputs, about the current pose; ValueError
         names a bad one."""
         v = {name: handle.value for name, handle in self.params.items()}
-        n, pose = v["samples"], self.state.pose.copy()
-        if isinstance(n, int) and n > MAX_SAMPLES:
-            raise ValueError(
-                f"samples must be at most {MAX_SAMPLES:,} in the app, got {n:,} "
-                "(the hybridpm dynamics command takes more)"
-            )
+        n, pose = check_samples(v["samples"]), self.state.pose.copy()
         if kind == "Quintic to target":
             goal = pose_from_display(np.concatenate([v["target_position"], v["target_angles"]]))
             return quintic(pose, goal, v["duration"], n)
@@ -197,13 +213,7 @@ class DynamicsView(View):
             return sine(pose, v["coordinate"], amplitude, v["frequency"], v["duration"], n)
         if kind == "Hold":
             return hold(pose, v["duration"], n)
-        recording = self.state.recording
-        if len(recording) < 2:
-            raise ValueError(
-                f"the recording holds {len(recording)} sample(s); record at least 2 with "
-                "Sample data in the Record tab"
-            )
-        return from_samples(recording.times, recording.poses, n)
+        return recorded_trajectory(self.state.recording, n)
 
     def compute(self) -> None:
         """Run the inverse dynamics of the chosen motion in the background and show it; a

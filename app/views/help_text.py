@@ -41,6 +41,12 @@ own) and plot the platform position and orientation, by path tracking and by New
 **Dynamics**: mass properties and a motion give the motor torques and piston forces over
 time; the efforts that hold the platform show live under the readouts.
 
+**Simulate**: in *Run*, choose a motion (a trajectory spec such as `circle:200:2`, the
+recording or the Replay file) and a controller, then *Run*: the machine's MuJoCo model tracks
+it with the load of the Dynamics tab. *Watch* plays the run back (real time or slowed): the
+platform is the simulated one, the translucent one is commanded; the charts show the tracking
+error and the efforts with saturations shaded. *Export MuJoCo model* downloads the model.
+
 **Synthesis**: CASSoM structural synthesis from the DOF of the workspace and of the
 mechanism and the platforms used.
 

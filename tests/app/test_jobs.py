@@ -7,21 +7,11 @@ import threading
 import time
 
 import pytest
-from browser import wait_for
+from browser import FakeClock, wait_for
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from app.jobs import Cancelled, Coalescer, Debouncer, Job, Owner, Player, Scheduler
-
-
-class FakeClock:
-    """A monotonic clock the test moves by hand."""
-
-    def __init__(self):
-        self.now = 100.0
-
-    def __call__(self) -> float:
-        return self.now
+from app.jobs import Cancelled, Coalescer, Debouncer, Job, Owner, Player, Scheduler, Turn
 
 
 @pytest.fixture
@@ -230,3 +220,38 @@ def test_a_stopped_player_shows_no_more_frames(scheduler):
     n = len(frames)
     time.sleep(0.1)
     assert len(frames) == n and not player.running
+
+
+def test_a_turn_is_held_by_one_at_a_time_and_a_waiter_can_give_up():
+    turn, inside, most = Turn(poll=0.005), [0], [0]
+    guard = threading.Lock()
+
+    def worker() -> None:
+        with turn.hold():
+            with guard:
+                inside[0] += 1
+                most[0] = max(most[0], inside[0])
+            time.sleep(0.005)
+            with guard:
+                inside[0] -= 1
+
+    threads = [threading.Thread(target=worker) for _ in range(6)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join(5)
+    assert most[0] == 1 and not turn.busy
+    # A waiter is called back while it waits, and gives up by raising.
+    calls = []
+
+    def waiting() -> None:
+        calls.append(1)
+        if len(calls) == 3:
+            raise Cancelled
+
+    with turn.hold():
+        assert turn.busy
+        with pytest.raises(Cancelled):
+            with turn.hold(waiting):
+                pytest.fail("the turn was taken twice")
+    assert len(calls) == 3 and not turn.busy
