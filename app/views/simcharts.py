@@ -34,7 +34,14 @@ MAX_LISTED = 40
 
 def _span(label: str, fill: str) -> dict:
     # On a hidden 0..1 scale, a value of 1 filled down to 0 shades the chart's height.
-    return {"label": label, "scale": "span", "stroke": "rgba(0, 0, 0, 0)", "fill": fill, "width": 0}
+    return {
+        "label": label,
+        "scale": "span",
+        "stroke": "rgba(0, 0, 0, 0)",
+        "fill": fill,
+        "width": 0,
+        "points": {"show": False},
+    }
 
 
 def _chart(gui, title: str, lines: list[dict], spans: list[dict], axes: tuple):
