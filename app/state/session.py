@@ -1,16 +1,19 @@
 """The state of one browser tab, without any GUI: :class:`SessionState`.
 
-It owns the design, the current :class:`~app.state.pose.PoseState`, the recording, the log
-and the players of the demonstration, of a file's replay and of a design task's replay, and
-tells its subscribers what changed.  Views subscribe to the kinds of :class:`Change` they
-show and write their own handles; they change the state only through its methods.  Subscribers run in the thread that made the
+It owns the design, the current :class:`~app.state.pose.PoseState`, the recording, the log,
+the players of the demonstration, of a file's replay and of a design task's replay, and the
+simulation playback (:class:`~app.state.simulation.SimulationPlayback`), and tells its
+subscribers what changed.  Views subscribe to the kinds of :class:`Change` they show and
+write their own handles; they change the state only through its methods.  Subscribers run
+in the thread that made the
 change, holding the session lock, inside one ``batch()`` (the app's atomic GUI update).
 
 Kinds of change: ``"design"`` (before the pose it moves), ``"pose"`` (every new pose;
 ``source`` says who moved it), ``"settled"`` (the pose for the heavier analyses, at most
 every :data:`SETTLE_INTERVAL`, always ending on the latest), ``"load"`` (the mass
 properties), ``"log"``, ``"notice"`` (a message for a notification), ``"recording"``,
-``"file"``, ``"demo"``, ``"replay"`` and ``"task"``.
+``"file"``, ``"demo"``, ``"replay"``, ``"task"`` and ``"simulation"`` (see
+:class:`~app.state.simulation.SimulationPlayback`).
 
 Over 400 lines: it is the one class every change of a session goes through (one lock, one
 notification path), and each player's part is short.
@@ -39,6 +42,7 @@ from .load import LABELS as LOAD_LABELS
 from .load import MassInputs
 from .motions import DEMO_RATE, DemoMotion, DemoStuck, ReplayMotion, TaskMotion
 from .pose import PoseState, pose_ranges
+from .simulation import SimulationPlayback
 
 #: Seconds between two "settled" changes (the heavier analyses) while the pose moves.
 SETTLE_INTERVAL = 0.1
@@ -59,6 +63,7 @@ _STOPS_DEMO = {
     "sweep": "sweep sample shown",
     "replay": "replay",
     "task": "task replay",
+    "simulation": "simulation playback",
 }
 _CONSTRUCTION = {
     "inner_radius": "Inner radius",
@@ -132,6 +137,9 @@ class SessionState:
         self.task_player = Player(
             scheduler, self.owner, self._task_frame, REPLAY_RATE, on_end=self._task_ended
         )
+        self.simulation = SimulationPlayback(
+            self, lambda detail: self._emit("simulation", detail=detail)
+        )
 
     # ------------------------------------------------------------ reading
     @property
@@ -195,8 +203,8 @@ class SessionState:
         """Move the platform to ``pose`` (design unit and radians).
 
         ``actuators`` are the actuator values of the pose when the caller knows them (an
-        actuator move); ``source`` names the mover ("user", "demo", "replay", "actuators",
-        "sweep", "reset", "design", "task").  A user's pose must be finite and within
+        actuator move); ``source`` names the mover ("user", "demo", "replay", "simulation",
+        "actuators", "sweep", "reset", "design", "task").  A user's pose must be finite and within
         :func:`~app.state.pose.pose_ranges`, else ValueError and nothing changes.
         """
         pose = np.array(pose, dtype=float)
@@ -217,6 +225,7 @@ class SessionState:
                 self.pause("the pose was changed")
             if source != "task" and self.task_player.running:
                 self.stop_task("the pose was changed")
+            self.simulation.pose_changed(source)
             self.pose_state = PoseState.of(self.design, pose, actuators)
             if self.sampling:
                 self._record()
@@ -345,6 +354,7 @@ class SessionState:
                 return True
             if self.replay_player.running:
                 self.pause("demonstration")
+            self.simulation.pause("demonstration")
             try:
                 self._demo = DemoMotion(self.design, self.pose, self._rng)
             except DemoStuck as exc:
@@ -436,6 +446,7 @@ class SessionState:
                 return
             if self.demo_player.running:
                 self.stop_demo("replay")
+            self.simulation.pause("replay")
             if self.replay_index >= self.replay.last:
                 self._show_sample(0)
             self.say(
@@ -526,3 +537,4 @@ class SessionState:
             self.demo_player.stop()
             self.replay_player.stop()
             self.task_player.stop()
+            self.simulation.player.stop()
