@@ -20,13 +20,16 @@ imports viser.
 from __future__ import annotations
 
 import contextlib
+import math
 import threading
 from collections.abc import Callable
 
 from .jobs import Debouncer, Owner, Scheduler
 
-#: Seconds a typed box must stay unchanged before its value is applied.
-SETTLE = 1.0
+#: Seconds a typed box must stay unchanged before its value is applied.  The page script
+#: (``app/client.js``) already holds a box's keystrokes until Enter, leaving the box or a
+#: pause, so this only merges what a client sends in a burst.
+SETTLE = 0.3
 #: Seconds after the last keystroke before a typed value that would be refused is refused
 #: (and the box reset): a slow typist's partial value is left alone meanwhile.
 PATIENCE = 3.0
@@ -90,14 +93,20 @@ class Binder:
         *,
         settle: float | None = None,
         valid: Callable[[object], object] | None = None,
+        confirm: bool = False,
     ) -> None:
         """Run ``fn()`` when the user changes ``handle``; after ``settle`` s of quiet if given.
 
         ``valid(value)`` (raising ValueError for a value that would be refused) makes a
         refused value wait :data:`PATIENCE` s after the last change before ``fn`` runs.
+        ``confirm`` sends the handle's value back after ``fn`` even when it is unchanged
+        (see :meth:`resend`): for sliders that the app also moves.
         """
         if settle is None:
-            handle.on_update(self.guarded(fn))
+            if confirm:
+                handle.on_update(self.guarded(lambda: (fn(), self.resend(handle))))
+            else:
+                handle.on_update(self.guarded(fn))
             return
 
         def ready() -> bool:
@@ -122,6 +131,19 @@ class Binder:
                 debouncer.poke()
 
         handle.on_update(poke)
+
+    def resend(self, handle) -> None:
+        """Send the float value of ``handle`` to the browser again, even unchanged.
+
+        The browser shows the last value it received or set itself: a value the app wrote
+        while the user's own changes were on their way can arrive after them, and viser
+        does not send a value the handle already holds (the user's last one).  Writing a
+        neighbouring double first makes it send; only the latest value of a handle is sent.
+        """
+        value = float(handle.value)
+        with self.quietly():
+            handle.value = math.nextafter(value, math.inf)
+            handle.value = value
 
     def on_click(self, handle, fn: Callable[[], None]) -> None:
         """Run ``fn()`` when the button ``handle`` is pressed."""

@@ -15,6 +15,7 @@ import viser
 from .views.accuracy import AccuracyView
 from .views.actuators import ActuatorsView
 from .views.base import Context, View
+from .views.channel import ChannelView
 from .views.construction import ConstructionView
 from .views.design import DesignView
 from .views.dynamics import DynamicsView
@@ -79,7 +80,7 @@ MODES = (
     Mode("Data", viser.Icon.DATABASE, (FileView, ReplayView)),
     Mode("Help", viser.Icon.HELP, (HelpView,)),
 )
-BELOW = (LogView,)
+BELOW = (LogView, ChannelView)
 
 
 def build(ctx: Context) -> dict[type[View], View]:

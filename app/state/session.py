@@ -42,6 +42,7 @@ from .load import LABELS as LOAD_LABELS
 from .load import MassInputs
 from .motions import DEMO_RATE, DemoMotion, DemoStuck, ReplayMotion, TaskMotion
 from .pose import PoseState, pose_ranges
+from .shortcuts import Shortcuts
 from .simulation import SimulationPlayback
 
 #: Seconds between two "settled" changes (the heavier analyses) while the pose moves.
@@ -140,6 +141,7 @@ class SessionState:
         self.simulation = SimulationPlayback(
             self, lambda detail: self._emit("simulation", detail=detail)
         )
+        self.keys = Shortcuts(self)
 
     # ------------------------------------------------------------ reading
     @property
@@ -528,6 +530,15 @@ class SessionState:
         self._show_task_pose(motion.end)
         self.say(f"Task replay ({motion.task.name}) finished; showing pose {motion.end}")
         self._emit("task")
+
+    # ------------------------------------------------------------ every motion
+    def stop_motion(self, why: str = "") -> None:
+        """Stop whatever moves the platform: the demonstration and every playback."""
+        with self.changing():
+            self.stop_demo(why)
+            self.pause(why)
+            self.stop_task(why)
+            self.simulation.pause(why)
 
     # ------------------------------------------------------------ closing
     def close(self) -> None:

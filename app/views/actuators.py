@@ -92,7 +92,9 @@ class ActuatorsView(View):
                 initial_value=float(np.clip(round(value, _digits(k)), lo, hi)),
                 hint=f"{ACTUATOR_UNITS[k]}; the platform follows by forward kinematics",
             )
-            self.bind.on_change(slider, lambda k=k: self.move(k, float(self.sliders[k].value)))
+            self.bind.on_change(
+                slider, lambda k=k: self.move(k, float(self.sliders[k].value)), confirm=True
+            )
             self.sliders.append(slider)
         self.step_status = gui.add_markdown("")
         with gui.add_folder("Assembly modes"):

@@ -9,7 +9,9 @@ import viser
 
 from hybridpm.model.units import pose_from_display, pose_to_display
 
+from ..binding import SETTLE
 from ..state.pose import pose_ranges
+from ..state.shortcuts import KEYS_HELP, key_step
 from .base import View
 
 POSE_LABELS = ("x", "y", "z", "roll", "pitch", "yaw")
@@ -35,7 +37,7 @@ class PoseView(View):
             POSE_LABELS, ranges, _HINTS, pose_to_display(state.pose), strict=True
         ):
             slider = gui.add_slider(label, min=lo, max=hi, step=0.1, initial_value=value, hint=hint)
-            self.bind.on_change(slider, self._on_slider)
+            self.bind.on_change(slider, self._on_slider, confirm=True)
             self.sliders.append(slider)
         self.demo_toggle = gui.add_checkbox(
             "Demonstration", False, hint="smooth random motions; double-click the 3D view to stop"
@@ -43,6 +45,15 @@ class PoseView(View):
         self.bind.on_change(self.demo_toggle, self._on_demo_toggle)
         self.reset_button = gui.add_button("Reset position", icon=viser.Icon.HOME)
         self.bind.on_click(self.reset_button, state.reset_position)
+        self.key_step = gui.add_vector2(
+            "Key step", state.keys.step, step=0.1, hint="mm, deg. " + KEYS_HELP
+        )
+        self.bind.on_change(
+            self.key_step,
+            self._on_key_step,
+            settle=SETTLE,
+            valid=lambda v: key_step(*v),
+        )
         self._last_click = -math.inf
         self._click = self.bind.guarded(self._on_scene_click)
         self._clicks = False
@@ -57,6 +68,13 @@ class PoseView(View):
             lambda: self.state.set_pose(pose_from_display(values), source="user"),
             self.show,
             kept="the last pose is kept",
+        )
+
+    def _on_key_step(self) -> None:
+        self.attempt(
+            "Invalid key step",
+            lambda: self.state.keys.set_step(*self.key_step.value),
+            lambda: self.bind.write(self.key_step, self.state.keys.step),
         )
 
     def show(self) -> None:

@@ -127,6 +127,70 @@ def test_dragging_a_slider_and_typing_key_by_key_move_the_platform(ui):
     )
 
 
+def test_a_pose_box_typed_into_with_sampling_on_records_only_the_applied_pose(ui):
+    page, session = ui
+    state = session.state
+    state.clear_recording()
+    state.start_sampling()
+    try:
+        # Typed at a human pace: "1", "15" and "150" are not poses the user asked for.
+        type_keys(number_box(page, "z"), "1500")
+        wait_for(lambda: state.pose[2] == 1500.0, what="the typed z")
+        page.wait_for_timeout(500)
+    finally:
+        state.stop_sampling()
+    assert len(state.recording) >= 1
+    assert set(state.recording.rows()[:, 3]) == {1500.0}
+
+
+def test_a_number_box_refuses_what_is_not_a_plain_number_and_keeps_its_value(ui):
+    page, session = ui
+    open_tab(page, "Construction")
+    box = number_box(page, "Outer radius")
+    for text in ("1e308", "1,5", "-1e9"):
+        type_keys(box, text)
+        wait_for(lambda text=text: f'"{text}" is not a number' in body(page), what="the refusal")
+        wait_for(lambda: box.input_value() == "1500", what="the old value back")
+        assert session.state.design.outer_radius == 1500.0
+    type_keys(box, "1400")
+    wait_for(lambda: session.state.design.outer_radius == 1400.0, what="a plain number applied")
+    assert "is not a number" not in body(page)
+
+
+def test_sliders_show_the_pose_after_quick_key_presses_during_a_demonstration(ui):
+    page, session = ui
+    state = session.state
+    state.start_demo()
+    page.wait_for_timeout(1000)
+    slider_thumb(page, "x").focus()
+    for _ in range(80):
+        page.keyboard.press("ArrowRight")
+    wait_for(lambda: not state.demo_running, what="the presses to stop the demonstration")
+    # What the page shows converges to the state, whatever crossed on the way.
+    wait_for(
+        lambda: abs(float(number_box(page, "x").input_value()) - state.pose[0]) < 0.051,
+        timeout=10,
+        what="the x box to show the pose",
+    )
+
+
+def test_keys_nudge_the_pose_by_the_step_shown_and_start_and_stop_the_demonstration(ui):
+    page, session = ui
+    state = session.state
+    type_keys(number_box(page, "Key step"), "2")
+    wait_for(lambda: state.keys.step == (2.0, 1.0), what="the typed key step")
+    page.mouse.click(400, 450)  # the 3D view: the keys are no longer a box's
+    for key in ("ArrowRight", "ArrowRight", "ArrowRight", "Shift+ArrowDown", "Control+ArrowLeft"):
+        page.keyboard.press(key)
+    expected = DEFAULT.reset_pose + [6.0, 0, -2.0, -np.radians(1.0), 0, 0]
+    wait_for(lambda: np.allclose(state.pose, expected, atol=1e-12), what="the nudged pose")
+    page.keyboard.press(" ")
+    wait_for(lambda: state.demo_running, what="Space to start the demonstration")
+    page.keyboard.press("Escape")
+    wait_for(lambda: not state.demo_running, what="Escape to stop it")
+    wait_for(lambda: "Stop demonstration (Escape)" in body(page), what="the log line")
+
+
 def test_sample_data_and_save_download_an_ikd_file(ui, tmp_path):
     page, session = ui
     session.state.clear_recording()
@@ -184,6 +248,33 @@ def test_an_uploaded_recording_replays_and_a_malformed_one_is_refused(ui, tmp_pa
         lambda: abs(float(number_box(page, "Time (s)").input_value()) - 0.35) < 0.006,
         what="time slider",
     )
+
+
+def test_a_hostile_file_name_is_shown_as_text_and_inline_script_is_blocked(ui, shared):
+    page, session = ui
+    errors = shared[2]
+    open_tab(page, "Data")
+    open_tab(page, "Replay")
+    rows = sample_rows(
+        np.zeros(1), DEFAULT.reset_pose[None], inverse_kinematics(DEFAULT, DEFAULT.reset_pose)[None]
+    )
+    name = '<iframe srcdoc="<script>parent.pwned=1</script>"></iframe>ok.ikd'
+    with page.expect_file_chooser() as chooser:
+        page.get_by_role("button", name="Open .ikd").click()
+    chooser.value.set_files(
+        {"name": name, "mimeType": "text/plain", "buffer": format_ikd(DEFAULT, rows).encode()}
+    )
+    wait_for(lambda: name in body(page), what="the name, as text")
+    assert page.locator("iframe").count() == 0
+    # Even markup that got into the page could not run script: the policy forbids inline.
+    with page.expect_console_message(lambda m: "Content Security Policy" in m.text):
+        page.evaluate(
+            """() => document.body.insertAdjacentHTML('beforeend',
+            '<iframe srcdoc="<script>parent.pwned=1</script>"></iframe>')"""
+        )
+    assert page.evaluate("() => window.pwned") is None
+    page.evaluate("() => document.querySelectorAll('iframe').forEach(f => f.remove())")
+    errors.clear()  # the block, reported on the console, was the point
 
 
 def test_two_pages_are_independent_and_closing_frees_a_session(app, browser):
