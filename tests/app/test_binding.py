@@ -179,3 +179,44 @@ def test_a_typed_value_that_would_be_refused_waits_longer_before_it_is(monkeypat
         assert applied == [1.0, 1200.0]
     finally:
         s.stop()
+
+
+class SendingHandle(FakeHandle):
+    """Also records what a viser handle would send to the browser: every changed value
+    set from Python (the user's own changes come from the browser and are not sent)."""
+
+    def __init__(self, value=0.0):
+        super().__init__(value)
+        self.sent: list[float] = []
+
+    @FakeHandle.value.setter
+    def value(self, new):
+        if new != self._value:
+            self.sent.append(new)
+        FakeHandle.value.fset(self, new)
+
+    def browser_sets(self, new) -> None:
+        """As viser takes a browser's change: stored, then the callbacks run."""
+        self._value = new
+        for fn in self._callbacks:
+            fn(None)
+
+
+def test_a_confirmed_handle_gets_its_value_sent_back_even_when_unchanged():
+    s = Scheduler()
+    try:
+        h = Harness(s)
+        slider = SendingHandle(10.0)
+        runs = []
+        h.binder.on_change(slider, lambda: runs.append(slider.value), confirm=True)
+        plain = SendingHandle(10.0)
+        h.binder.on_change(plain, lambda: None)
+        # The app held 10 and wrote a motion frame of 12 the browser had not yet shown when
+        # the user's 30 arrived: the browser may show 12, so 30 must be sent again.
+        slider.browser_sets(30.0)
+        plain.browser_sets(30.0)
+        assert runs == [30.0]  # the re-sending is quiet: no second run
+        assert slider.sent[-1] == 30.0 and slider.value == 30.0
+        assert plain.sent == []
+    finally:
+        s.stop()
