@@ -82,7 +82,8 @@ class Binder:
         def call(*_args) -> None:
             if self.quiet or self.owner.closed():
                 return
-            self.owner.run(fn)
+            with self._scheduler.interactive():
+                self.owner.run(fn)
 
         return call
 

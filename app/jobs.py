@@ -15,7 +15,10 @@ server:
 Timed calls and job results run holding the session lock of their owner and are skipped
 once the owner is closed, so a view never sees a half-made change.  Frames run late when
 the machine is busy: a player then samples its motion at the time it actually runs, so the
-motion keeps its speed and shape at a lower frame rate.  Nothing here imports viser.
+motion keeps its speed and shape at a lower frame rate.  A user's change comes first: while
+one runs (:meth:`Scheduler.interactive`), frames wait (up to :data:`YIELD_LIMIT` s), so a
+server with many motions playing slows the motions, not the people.  Nothing here imports
+viser.
 """
 
 from __future__ import annotations
@@ -36,12 +39,17 @@ class Cancelled(Exception):
     """Raised by a job's progress callback once the job has been cancelled."""
 
 
+#: Longest time (s) a frame waits for users' changes to finish before it runs anyway.
+YIELD_LIMIT = 0.05
+
+
 @dataclass(order=True)
 class _Entry:
     due: float
     seq: int
     fn: Callable[[], None] = field(compare=False)
     cancelled: bool = field(default=False, compare=False)
+    background: bool = field(default=False, compare=False)
 
 
 class Timer:
@@ -74,13 +82,16 @@ class Scheduler:
         self._heap: list[_Entry] = []
         self._seq = itertools.count()
         self._wake = threading.Condition()
+        self._calm = threading.Condition()
+        self._interactive = 0
         self._stopped = False
         self._thread = threading.Thread(target=self._run, name="hybridpm-timer", daemon=True)
         self._thread.start()
 
-    def call_at(self, due: float, fn: Callable[[], None]) -> Timer:
-        """Run ``fn()`` on the timer thread at monotonic time ``due`` (or as soon after)."""
-        entry = _Entry(due, next(self._seq), fn)
+    def call_at(self, due: float, fn: Callable[[], None], *, background: bool = False) -> Timer:
+        """Run ``fn()`` on the timer thread at monotonic time ``due`` (or as soon after);
+        a ``background`` call (a motion's frame) also waits for users' changes to finish."""
+        entry = _Entry(due, next(self._seq), fn, background=background)
         with self._wake:
             heapq.heappush(self._heap, entry)
             if self._heap[0] is entry:
@@ -90,6 +101,19 @@ class Scheduler:
     def call_later(self, delay: float, fn: Callable[[], None]) -> Timer:
         """Run ``fn()`` on the timer thread ``delay`` seconds from now."""
         return self.call_at(self.clock() + delay, fn)
+
+    @contextlib.contextmanager
+    def interactive(self):
+        """Mark a user's change running: background calls wait until none is."""
+        with self._calm:
+            self._interactive += 1
+        try:
+            yield
+        finally:
+            with self._calm:
+                self._interactive -= 1
+                if not self._interactive:
+                    self._calm.notify_all()
 
     def stop(self) -> None:
         """Drop every pending call and end the timer thread."""
@@ -111,6 +135,9 @@ class Scheduler:
                 entry = heapq.heappop(self._heap)
             if entry.cancelled:
                 continue
+            if entry.background:
+                with self._calm:
+                    self._calm.wait_for(lambda: not self._interactive, YIELD_LIMIT)
             try:
                 entry.fn()
             except Exception:  # a failing call must not stop every other session's timers
@@ -153,15 +180,21 @@ class Coalescer:
         self._generation = 0
         self._guard = threading.Lock()
 
-    def request(self) -> None:
-        """Ask for an update."""
+    def request(self, interval: float | None = None, *, background: bool = False) -> None:
+        """Ask for an update, ``interval`` s after the last one at the soonest (default
+        :attr:`interval`); a ``background`` one waits for users' changes like a frame."""
         with self._guard:
+            gap = self.interval if interval is None else interval
+            due = max(self._scheduler.clock(), self._last + gap)
             if self._pending is not None:
-                return
+                if self._pending.due <= due:
+                    return
+                self._pending.cancel()  # a user's request, sooner than a motion's
             self._generation += 1
             generation = self._generation
-            due = max(self._scheduler.clock(), self._last + self.interval)
-            self._pending = self._scheduler.call_at(due, lambda: self._fire(generation))
+            self._pending = self._scheduler.call_at(
+                due, lambda: self._fire(generation), background=background
+            )
 
     def flush(self) -> None:
         """Run a pending update now, in this thread (nothing when none is pending)."""
@@ -439,7 +472,7 @@ class Player:
 
     def _schedule(self, due: float, generation: int) -> None:
         self._timer = self._scheduler.call_at(
-            due, lambda: self._owner.run(lambda: self._tick(due, generation))
+            due, lambda: self._owner.run(lambda: self._tick(due, generation)), background=True
         )
 
     def _tick(self, due: float, generation: int) -> None:

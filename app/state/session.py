@@ -45,8 +45,13 @@ from .pose import PoseState, pose_ranges
 from .shortcuts import Shortcuts
 from .simulation import SimulationPlayback
 
-#: Seconds between two "settled" changes (the heavier analyses) while the pose moves.
+#: Seconds between two "settled" changes (the heavier analyses) while the user moves the
+#: pose, and while a motion plays it (the demonstration, a replay): a shared server spends
+#: its time on the motions' frames and the users' changes first.
 SETTLE_INTERVAL = 0.1
+MOTION_SETTLE_INTERVAL = 0.25
+#: The pose sources that are motions played by the server.
+MOTIONS = frozenset({"demo", "replay", "task", "simulation"})
 #: Lines kept in the log.
 LOG_LINES = 2000
 #: Replay frame rate (frames per second).
@@ -232,7 +237,10 @@ class SessionState:
             if self.sampling:
                 self._record()
             self._emit("pose", source)
-            self._settled.request()
+            if source in MOTIONS:
+                self._settled.request(MOTION_SETTLE_INTERVAL, background=True)
+            else:
+                self._settled.request()
 
     def reset_position(self) -> None:
         """Put the platform at (0, 0, stroke, 0, 0, 0)."""

@@ -11,7 +11,17 @@ from browser import FakeClock, wait_for
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from app.jobs import Cancelled, Coalescer, Debouncer, Job, Owner, Player, Scheduler, Turn
+from app import jobs
+from app.jobs import (
+    Cancelled,
+    Coalescer,
+    Debouncer,
+    Job,
+    Owner,
+    Player,
+    Scheduler,
+    Turn,
+)
 
 
 @pytest.fixture
@@ -72,6 +82,43 @@ def test_a_coalescer_calls_at_a_modest_rate_and_ends_on_the_last_request(schedul
     assert all(b - a >= 0.05 - 2e-3 for a, b in zip(calls, calls[1:], strict=False))
     with pytest.raises(ValueError, match="interval must be positive"):
         Coalescer(scheduler, owner(), update, 0.0)
+
+
+def test_background_calls_wait_for_a_users_change_and_others_do_not(scheduler, monkeypatch):
+    monkeypatch.setattr(jobs, "YIELD_LIMIT", 0.6)
+    ran: dict[str, float] = {}
+
+    def mark(name):
+        return lambda: ran.setdefault(name, time.monotonic() - start)
+
+    with scheduler.interactive():
+        start = time.monotonic()
+        scheduler.call_later(0.0, mark("timer"))
+        scheduler.call_at(scheduler.clock(), mark("frame"), background=True)
+        time.sleep(0.3)
+        assert "timer" in ran and "frame" not in ran  # the frame is held while it runs
+    wait_for(lambda: "frame" in ran, what="the frame once the change is done")
+    assert 0.3 <= ran["frame"] < 0.6
+    # A change that does not end holds a frame back only so long.
+    with scheduler.interactive():
+        start = time.monotonic()
+        scheduler.call_at(scheduler.clock(), mark("late"), background=True)
+        wait_for(lambda: "late" in ran, timeout=5, what="the frame anyway")
+    assert ran["late"] >= 0.55
+
+
+def test_a_users_request_comes_sooner_than_a_pending_motions(scheduler):
+    calls = []
+    c = Coalescer(scheduler, owner(), lambda: calls.append(time.monotonic()), 0.05)
+    c.request()
+    wait_for(lambda: calls, what="the first update")
+    c.request(5.0, background=True)  # a motion's: not before 5 s from the last
+    time.sleep(0.1)
+    assert len(calls) == 1
+    c.request()  # the user's: at the usual interval
+    wait_for(lambda: len(calls) == 2, timeout=2, what="the user's update")
+    time.sleep(0.1)
+    assert len(calls) == 2  # the motion's was merged into it
 
 
 def test_flushing_runs_a_pending_update_in_the_calling_thread(scheduler):

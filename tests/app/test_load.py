@@ -1,0 +1,74 @@
+"""A shared server under a bounded load (127.0.0.1, raw websocket clients): every change
+shows, to its own client only, while other sessions run their demonstrations."""
+
+from __future__ import annotations
+
+import threading
+
+import pytest
+from browser import wait_for
+from rawclient import AppClient
+
+from app.server import HybridApp
+from hybridpm import inverse_kinematics
+from hybridpm.model.units import pose_from_display
+
+CLIENTS = 4
+CHANGES = 6
+DEMOS = 2
+
+
+@pytest.fixture(scope="module")
+def crowd():
+    app = HybridApp(port=0)
+    clients = [AppClient(app.port) for _ in range(CLIENTS + DEMOS)]
+    for c in clients:
+        assert c.wait(lambda c: c.value("Text", "Piston 1") and ("Slider", "x") in c.uuids, 60)
+    yield app, clients
+    for c in clients:
+        c.close()
+    app.stop()
+
+
+def piston_1(x: float, design) -> str:
+    """The Piston 1 readout of the pose at the reset height moved to ``x`` mm."""
+    pose = design.reset_pose + pose_from_display([x, 0, 0, 0, 0, 0])
+    return f"{inverse_kinematics(design, pose)[3]:.2f} mm"
+
+
+def test_every_change_shows_on_its_own_client_while_demonstrations_run(crowd):
+    app, clients = crowd
+    users, demos = clients[:CLIENTS], clients[CLIENTS:]
+    for c in demos:
+        c.set("Checkbox", "Demonstration", True)
+    design = next(iter(app.sessions.values())).state.design
+    wait_for(
+        lambda: sum(s.state.demo_running for s in app.sessions.values()) == DEMOS,
+        what="the demonstrations to start",
+    )
+    failures: list[str] = []
+
+    def user(k: int, client: AppClient) -> None:
+        # Each user's own x values, so a readout meant for another would be seen.
+        for i in range(CHANGES):
+            x = float(-300 + 97 * k + 7 * i)
+            expected = piston_1(x, design)
+            client.set("Slider", "x", x)
+            if not client.wait(lambda c, e=expected: c.value("Text", "Piston 1") == e, 20):
+                failures.append(f"client {k}: change {i} to x = {x} never showed")
+                return
+
+    threads = [threading.Thread(target=user, args=(k, c)) for k, c in enumerate(users)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join(120)
+    assert failures == []
+    # The demonstrations kept running, each in its own session.
+    running = [s for s in app.sessions.values() if s.state.demo_running]
+    assert len(running) == DEMOS
+    final = sorted(round(float(s.state.pose[0]), 6) for s in app.sessions.values())
+    for k in range(CLIENTS):
+        assert float(-300 + 97 * k + 7 * (CHANGES - 1)) in final
+    rows = [c.value("Text", "Piston 1") for c in users]
+    assert len(set(rows)) == CLIENTS  # no readout leaked from one session to another
