@@ -21,6 +21,7 @@ from .views.dynamics import DynamicsView
 from .views.efforts import EffortsView
 from .views.figures import FiguresView
 from .views.file import FileView
+from .views.geometry import GeometryView
 from .views.help import HelpView
 from .views.log import LogView
 from .views.pose import PoseView
@@ -32,6 +33,9 @@ from .views.simulate import SimulateView
 from .views.simwatch import SimulationWatchView
 from .views.sweep import SweepView
 from .views.synthesis import SynthesisView
+from .views.tolerance import ToleranceView
+from .views.tool import ToolView
+from .views.trajectory import TrajectoryView
 from .views.workspace import WorkspaceView, YawRangeView
 
 
@@ -56,7 +60,16 @@ class Mode:
 SCENE = (SceneView,)
 ABOVE = (ReadoutsView, EffortsView)
 MODES = (
-    Mode("Explore", viser.Icon.ARROWS_MOVE, (PoseView, ActuatorsView, ConstructionView)),
+    Mode(
+        "Explore",
+        viser.Icon.ARROWS_MOVE,
+        (
+            PoseView,
+            ActuatorsView,
+            Tab("Construction", viser.Icon.TOOLS, (ConstructionView, GeometryView)),
+            ToolView,
+        ),
+    ),
     Mode(
         "Analyse",
         viser.Icon.CHART_LINE,
@@ -68,6 +81,7 @@ MODES = (
             ),
             DynamicsView,
             SweepView,
+            ToleranceView,
         ),
     ),
     Mode(
@@ -76,7 +90,7 @@ MODES = (
         (SimulateView, Tab("Watch", viser.Icon.EYE, (SimulationWatchView, SimulationChartsView))),
     ),
     Mode("Design", viser.Icon.TOPOLOGY_STAR_RING, (SynthesisView, DesignView)),
-    Mode("Data", viser.Icon.DATABASE, (FileView, ReplayView)),
+    Mode("Data", viser.Icon.DATABASE, (FileView, ReplayView, TrajectoryView)),
     Mode("Help", viser.Icon.HELP, (HelpView,)),
 )
 BELOW = (LogView,)

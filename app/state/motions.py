@@ -109,7 +109,8 @@ class ReplayMotion(Timeline):
     times : array (M,)
         Seconds from the first sample.
     poses : array (M, 6)
-        Design length unit and radians.
+        Platform poses, design length unit and radians (converted from the commands of a
+        file recorded in a tool frame).
     """
 
     def __init__(self, name: str, data: IKDData):
@@ -117,7 +118,7 @@ class ReplayMotion(Timeline):
             raise ValueError("the file holds no samples")
         self.name, self.data = name, data
         self.times = data.times - data.times[0]
-        self.poses = data.poses
+        self.poses = data.platform_poses
 
 
 class TaskMotion(Timeline):

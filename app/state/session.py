@@ -12,8 +12,17 @@ Kinds of change: ``"design"`` (before the pose it moves), ``"pose"`` (every new 
 ``source`` says who moved it), ``"settled"`` (the pose for the heavier analyses, at most
 every :data:`SETTLE_INTERVAL`, always ending on the latest), ``"load"`` (the mass
 properties), ``"log"``, ``"notice"`` (a message for a notification), ``"recording"``,
-``"file"``, ``"demo"``, ``"replay"``, ``"task"`` and ``"simulation"`` (see
+``"file"``, ``"demo"``, ``"replay"``, ``"task"``, ``"tool"`` (the tool frame of the pose
+sliders, see :meth:`SessionState.set_tool`) and ``"simulation"`` (see
 :class:`~app.state.simulation.SimulationPlayback`).
+
+**Tool frame.** With a tool set (:attr:`SessionState.tool`, a
+:class:`~hybridpm.model.toolframe.ToolFrame`) the pose sliders show and set *commands* in
+it (:attr:`SessionState.command`, :meth:`SessionState.set_command`); everything else (the
+pose state, the recording, the analyses) stays in platform poses.  A saved recording holds
+the commands in the tool frame of the moment it is saved, with its ``# tool:`` line, so
+replaying it gives the same platform poses.  Without a tool (the default) commands are
+platform poses and nothing differs from a session that never had one.
 
 Over 400 lines: it is the one class every change of a session goes through (one lock, one
 notification path), and each player's part is short.
@@ -35,6 +44,7 @@ from hybridpm.io.ikd import IKDData, format_ikd
 from hybridpm.io.recording import MAX_SAMPLES, Recording
 from hybridpm.kinematics.inverse import inverse_kinematics
 from hybridpm.model.design import Design
+from hybridpm.model.toolframe import ToolFrame, commands_from_platform, platform_from_commands
 from hybridpm.model.units import actuators_to_display, pose_to_display
 
 from ..jobs import Coalescer, Owner, Player, Scheduler
@@ -116,6 +126,7 @@ class SessionState:
         self._clock = clock
         self._subscribers: dict[str, list[Callable[[Change], None]]] = {}
         self.pose_state = PoseState.of(design, design.reset_pose)
+        self.tool: ToolFrame | None = None
         self.recording = Recording()
         self.sampling = False
         self._t0: float | None = None
@@ -153,6 +164,14 @@ class SessionState:
     @property
     def actuators(self) -> np.ndarray:
         return self.pose_state.actuators
+
+    @property
+    def command(self) -> np.ndarray:
+        """The pose in the tool frame (6,): what the pose sliders show; the platform pose
+        when no tool is set."""
+        if self.tool is None:
+            return self.pose
+        return commands_from_platform(self.tool, self.pose)
 
     # ------------------------------------------------------------ notifying
     def subscribe(self, kind: str, fn: Callable[[Change], None]) -> Callable[[], None]:
@@ -207,7 +226,20 @@ class SessionState:
         "actuators", "sweep", "reset", "design", "task").  A user's pose must be finite and within
         :func:`~app.state.pose.pose_ranges`, else ValueError and nothing changes.
         """
-        pose = np.array(pose, dtype=float)
+        self._move(self._checked(pose, source), actuators, source)
+
+    def set_command(self, command, *, source: str = "user") -> None:
+        """Move the platform to the pose that ``command`` (6,) gives in the tool frame (see
+        :meth:`set_tool`; the platform pose itself without a tool).  A user's command is
+        checked as :meth:`set_pose` checks a pose (the slider ranges)."""
+        command = self._checked(command, source)
+        pose = command if self.tool is None else platform_from_commands(self.tool, command)
+        self._move(pose, None, source)
+
+    def _checked(self, values, source: str) -> np.ndarray:
+        """``values`` as a pose (6,); ValueError unless finite and, from a user, within the
+        slider ranges."""
+        pose = np.array(values, dtype=float)
         if pose.shape != (6,) or not np.all(np.isfinite(pose)):
             raise ValueError("pose values must be finite numbers")
         if source == "user":
@@ -218,6 +250,9 @@ class SessionState:
                 k = int(np.flatnonzero(bad)[0])
                 names = ("x", "y", "z", "roll", "pitch", "yaw")
                 raise ValueError(f"{names[k]} must lie within {shown[k, 0]:g} .. {shown[k, 1]:g}")
+        return pose
+
+    def _move(self, pose: np.ndarray, actuators, source: str) -> None:
         with self.changing():
             if source in _STOPS_DEMO and self.demo_player.running:
                 self.stop_demo(_STOPS_DEMO[source])
@@ -239,15 +274,37 @@ class SessionState:
             self.set_pose(self.design.reset_pose, source="reset")
 
     # ------------------------------------------------------------ construction
-    def change_construction(self, field: str, value: float) -> None:
+    def change_construction(self, field: str, value: float, *, keep_geometry: bool = True) -> None:
         """Set one construction parameter (mm); ValueError with the core's message if the
-        result is not a valid design (nothing changes then)."""
+        result is not a valid design (nothing changes then).
+
+        A design with a leg geometry keeps it (``keep_geometry``: its parts stay, the parts
+        it leaves out follow the radii, see :meth:`Design.with_changes`), or a radius change
+        resets it to the thesis design of the new radii (the stroke leaves it as it is).
+        """
         if field not in _CONSTRUCTION:
             raise ValueError(f"unknown construction parameter {field!r}")
-        design = self.design.with_changes(**{field: float(value)})
+        changes = {field: float(value)}
+        reset = not keep_geometry and self.design.geometry is not None and field != "stroke"
+        if reset:
+            changes["geometry"] = None
+        design = self.design.with_changes(**changes)
         with self.changing():
             self.set_design(design)
-            self.say(f"{_CONSTRUCTION[field]} changed to: {float(value):g} mm")
+            line = f"{_CONSTRUCTION[field]} changed to: {float(value):g} mm"
+            if reset:
+                line += "; the leg geometry was reset to the thesis design of the radii"
+            self.say(line)
+
+    def open_design(self, name: str, design: Design) -> None:
+        """Apply the design of the design file ``name`` (shown only as text) and say so."""
+        with self.changing():
+            self.set_design(design)
+            geometry = "the thesis geometry" if design.is_nominal else "with its own leg geometry"
+            self.say(
+                f"Design file {name} opened: inner radius {design.inner_radius:g} mm, outer "
+                f"radius {design.outer_radius:g} mm, max stroke {design.stroke:g} mm, {geometry}"
+            )
 
     def set_design(self, design: Design) -> None:
         """Change the construction; the pose is kept within the new pose ranges."""
@@ -261,6 +318,22 @@ class SessionState:
             self.set_pose(pose, source="design")
             if self.demo_player.running:
                 self._restart_demo()
+
+    # ------------------------------------------------------------ tool frame
+    def set_tool(self, tool: ToolFrame | None) -> None:
+        """Set the tool frame of the pose sliders, the readouts and saved recordings (None,
+        or a frame that is all zero, for none).  The platform stays where it is: the
+        sliders then show its pose in the new frame."""
+        if tool is not None and not isinstance(tool, ToolFrame):
+            raise ValueError(f"tool must be a ToolFrame or None, got {type(tool).__name__}")
+        if tool is not None and tool.is_identity:
+            tool = None
+        with self.changing():
+            if tool == self.tool:
+                return
+            self.tool = tool
+            self.say(f"Tool frame set: {tool_text(tool)}" if tool else "Tool frame cleared")
+            self._emit("tool")
 
     # ------------------------------------------------------------ load
     @property
@@ -338,9 +411,14 @@ class SessionState:
         return name
 
     def ikd_bytes(self) -> bytes:
-        """The recorded samples as the bytes of an ``.ikd`` file."""
+        """The recorded samples as the bytes of an ``.ikd`` file; with a tool set, its
+        x .. yaw columns hold the commands in the tool frame (the ``# tool:`` line)."""
         with self.lock:
-            return format_ikd(self.design, self.recording.rows()).encode("utf-8")
+            rows = self.recording.rows()
+            if self.tool is not None and len(rows):
+                commands = commands_from_platform(self.tool, self.recording.poses)
+                rows[:, 1:7] = pose_to_display(commands)
+            return format_ikd(self.design, rows, self.tool).encode("utf-8")
 
     # ------------------------------------------------------------ demonstration
     @property
@@ -404,9 +482,9 @@ class SessionState:
         return self.replay_player.running
 
     def open_replay(self, name: str, data: IKDData) -> list[str]:
-        """Open a recording for replay: its construction is applied if it differs, the
-        platform goes to its first sample.  Returns the notes to show; ValueError for a
-        file without samples."""
+        """Open a recording for replay: its construction (leg geometry included) and its
+        tool frame are applied if they differ, the platform goes to its first sample.
+        Returns the notes to show; ValueError for a file without samples."""
         motion = ReplayMotion(name, data)
         with self.changing():
             self.pause("new file")
@@ -417,7 +495,14 @@ class SessionState:
                 notes.append(
                     f"The file's construction was applied: inner radius {design.inner_radius:g}"
                     f" mm, outer radius {design.outer_radius:g} mm, max stroke "
-                    f"{design.stroke:g} mm."
+                    f"{design.stroke:g} mm"
+                    + ("." if design.is_nominal else ", with its own leg geometry.")
+                )
+            if data.tool is not None and data.tool != self.tool:
+                self.set_tool(data.tool)
+                notes.append(
+                    f"The file's tool frame was applied ({tool_text(data.tool)}): the pose "
+                    "sliders show its commands."
                 )
             from_ik = actuators_to_display(inverse_kinematics(design, motion.poses))
             gap = float(np.max(np.abs(from_ik - data.samples[:, 7:13])))
@@ -538,3 +623,16 @@ class SessionState:
             self.replay_player.stop()
             self.task_player.stop()
             self.simulation.player.stop()
+
+
+def tool_text(tool: ToolFrame) -> str:
+    """A tool frame for the log: TCP and pivot (mm), orientation (degrees)."""
+    shown = tool.to_display()
+
+    def triple(values) -> str:
+        return "(" + ", ".join(f"{v:g}" for v in values) + ")"
+
+    return (
+        f"TCP {triple(shown[:3])} mm, orientation {triple(shown[3:])} deg, "
+        f"pivot {triple(tool.pivot)} mm"
+    )

@@ -19,10 +19,17 @@ _HINTS = ("mm", "mm", "mm", "deg, about x", "deg, about y", "deg, about z")
 DOUBLE_CLICK_SECONDS = 1.5
 
 
+#: Shown above the sliders while a tool frame is set.
+TOOL_NOTE = (
+    "**Tool frame** (Tool tab): the sliders are the tool's command, turning about the pivot."
+)
+
+
 class PoseView(View):
     """Sliders ``x``, ``y``, ``z`` (mm) and ``roll``, ``pitch``, ``yaw`` (deg), each with a
     number box; ``Demonstration`` (stopped by its box or a double-click on the 3D view) and
-    ``Reset position``."""
+    ``Reset position``.  With a tool frame set the sliders show and set the command in it
+    (:attr:`~app.state.session.SessionState.command`), else the platform pose."""
 
     title = "Pose"
     icon = viser.Icon.ARROWS_MOVE
@@ -30,9 +37,10 @@ class PoseView(View):
     def build(self) -> None:
         gui, state = self.gui, self.state
         ranges = pose_to_display(pose_ranges(state.design).T).T
+        self.tool_note = gui.add_markdown(TOOL_NOTE, visible=state.tool is not None)
         self.sliders = []
         for label, (lo, hi), hint, value in zip(
-            POSE_LABELS, ranges, _HINTS, pose_to_display(state.pose), strict=True
+            POSE_LABELS, ranges, _HINTS, pose_to_display(state.command), strict=True
         ):
             slider = gui.add_slider(label, min=lo, max=hi, step=0.1, initial_value=value, hint=hint)
             self.bind.on_change(slider, self._on_slider)
@@ -48,22 +56,30 @@ class PoseView(View):
         self._clicks = False
         self.on("design", lambda _: self._set_ranges())
         self.on("pose", lambda _: self.show())
+        self.on("tool", lambda _: self._show_tool())
         self.on("demo", lambda _: self._show_demo())
 
     def _on_slider(self) -> None:
         values = [float(s.value) for s in self.sliders]
         self.attempt(
             "Invalid pose",
-            lambda: self.state.set_pose(pose_from_display(values), source="user"),
+            lambda: self.state.set_command(pose_from_display(values), source="user"),
             self.show,
             kept="the last pose is kept",
         )
 
     def show(self) -> None:
-        """Put the sliders at the current pose (within their ranges)."""
+        """Put the sliders at the current pose, or command in the tool frame (within their
+        ranges)."""
         with self.bind.quietly():
-            for slider, value in zip(self.sliders, pose_to_display(self.state.pose), strict=True):
+            for slider, value in zip(
+                self.sliders, pose_to_display(self.state.command), strict=True
+            ):
                 slider.value = min(max(float(value), slider.min), slider.max)
+
+    def _show_tool(self) -> None:
+        self.tool_note.visible = self.state.tool is not None
+        self.show()
 
     def _set_ranges(self) -> None:
         ranges = pose_to_display(pose_ranges(self.state.design).T).T

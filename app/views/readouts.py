@@ -1,12 +1,14 @@
 """The readouts above the modes, always in sight: the actuator values with the reachability
-status, and the singularity class with the conditioning bar and its warning."""
+status (and, with a tool frame set, the tool's command and the pivot's position), and the
+singularity class with the conditioning bar and its warning."""
 
 from __future__ import annotations
 
 import numpy as np
 
 from hybridpm.model.legs import ACTUATOR_NAMES
-from hybridpm.model.units import ACTUATOR_UNITS, actuators_to_display
+from hybridpm.model.toolframe import pivot_position
+from hybridpm.model.units import ACTUATOR_UNITS, actuators_to_display, pose_to_display
 
 from ..state.pose import NEAR
 from .base import View
@@ -22,6 +24,20 @@ def bar_color(inverse_condition: float) -> str:
     if inverse_condition < NEAR:
         return RED
     return ORANGE if inverse_condition < CAUTION else GREEN
+
+
+def command_text(command, pivot) -> str:
+    """The tool line: the command (mm, deg) and the pivot in the base frame (mm)."""
+    shown = pose_to_display(command)
+    return (
+        "**Tool command**: x, y, z "
+        + ", ".join(f"{v:.2f}" for v in shown[:3])
+        + " mm; roll, pitch, yaw "
+        + ", ".join(f"{v:.2f}" for v in shown[3:])
+        + " deg  \n**Pivot** (base frame): "
+        + ", ".join(f"{v:.2f}" for v in pivot)
+        + " mm"
+    )
 
 
 def status_text(reasons: list[str]) -> str:
@@ -44,12 +60,14 @@ class ReadoutsView(View):
                 for name, unit in zip(ACTUATOR_NAMES, ("degrees",) * 3 + ("mm",) * 3, strict=True)
             ]
             self.status = gui.add_markdown("")
+            self.tool_line = gui.add_markdown("", visible=False)
         with gui.add_folder("Singularity"):
             self.singularity = gui.add_markdown("")
             self.bar = gui.add_progress_bar(0.0, color=GREEN)
             self.warning = gui.add_markdown("")
         self._near = ""
         self.on("pose", lambda _: self.show())
+        self.on("tool", lambda _: self.show_tool())
         self.show(quietly=True)
 
     def show(self, quietly: bool = False) -> None:
@@ -61,6 +79,7 @@ class ReadoutsView(View):
         ):
             handle.value = f"{value:.2f} {unit}"
         self.status.content = status_text(ps.reasons)
+        self.show_tool()
         ic = ps.inverse_condition
         self.singularity.content = (
             f"**Class**: {ps.kind} &nbsp; **Inverse condition number**: {ic:.3f}"
@@ -74,3 +93,12 @@ class ReadoutsView(View):
         if entering and not quietly:
             self.state.say(f"Warning: {message}")
             self.state.notify("Near a singularity", message, "yellow")
+
+    def show_tool(self) -> None:
+        """The tool line, shown while a tool frame is set."""
+        tool = self.state.tool
+        self.tool_line.visible = tool is not None
+        if tool is not None:
+            self.tool_line.content = command_text(
+                self.state.command, pivot_position(tool, self.state.pose)
+            )

@@ -2,8 +2,10 @@
 
 The file is read by :func:`hybridpm.io.ikd.read_ikd` (a malformed file is refused with its
 line and the reason; at most :data:`MAX_BYTES`).  The session state opens it (applying its
-construction if it differs) and plays it at the recorded speed; this view shows the file,
-the play and pause buttons, the time slider and the recorded actuators played so far.
+construction, leg geometry included, and its tool frame if they differ) and plays it at the
+recorded speed; this view shows the file, the play and pause buttons, the time slider and
+the recorded actuators played so far, also for a motion opened elsewhere (an imported
+trajectory played from the Trajectory tab).
 """
 
 from __future__ import annotations
@@ -55,7 +57,7 @@ class ReplayView(View):
 
     def load(self, name: str, content: bytes) -> bool:
         """Open the bytes of an ``.ikd`` file; False (and a message) if it is refused."""
-        state, shown = self.state, plain(name)
+        state = self.state
         if len(content) > MAX_BYTES:
             state.warn(
                 "File too large",
@@ -73,9 +75,14 @@ class ReplayView(View):
         if len(data.samples) == 0:
             state.warn("Empty .ikd file", f"{name} holds no samples; nothing was opened")
             return False
-        notes = state.open_replay(name, data)
-        motion = state.replay
-        summary = f"**{shown}**: {len(motion.times)} samples over {motion.duration:.2f} s."
+        state.open_replay(name, data)
+        return True
+
+    def _opened(self, notes: list[str]) -> None:
+        motion = self.state.replay
+        summary = (
+            f"**{plain(motion.name)}**: {len(motion.times)} samples over {motion.duration:.2f} s."
+        )
         self.info.content = "  \n".join([summary, *(plain(n) for n in notes)])
         self.chart.scales = {
             "x": {"time": False, "auto": False, "range": (0.0, max(motion.duration, 1e-3))},
@@ -84,13 +91,13 @@ class ReplayView(View):
         }
         with self.bind.quietly():
             self.time_slider.max = max(motion.duration, self.time_slider.step)
-        self._on_replay(None)
-        return True
 
-    def _on_replay(self, _change) -> None:
+    def _on_replay(self, change) -> None:
         state, motion = self.state, self.state.replay
         if motion is None:
             return
+        if change is not None and change.detail is not None:  # a file opened: its notes
+            self._opened(change.detail)
         playing = state.replay_playing
         self.play_button.disabled = playing
         self.pause_button.disabled = not playing

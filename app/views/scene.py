@@ -1,4 +1,9 @@
-"""The 3D view of one session: base, U-joints, legs, spherical joints and platform.
+"""The 3D view of one session: base, U-joints, legs, spherical joints and platform, and the
+tool frame with its pivot point when one is set.
+
+Every part stands where the design says: the U-joints, bodies and labels at its base points
+B_v, the motor bodies on its first U-joint axes, the balls at its platform anchors and the
+plate in the plane of its outer anchors (a built machine's leg geometry included).
 
 The six legs are drawn as three batched meshes, one instance per leg: the bodies (a sleeve
 on a motor leg, a housing on a piston leg) at the U-joint centres turning with the legs, the
@@ -16,6 +21,7 @@ from hybridpm import Design, quaternion
 from hybridpm.model import meshes
 from hybridpm.model.legs import ACTUATOR_LEGS, ACTUATOR_NAMES, MOTOR_LEGS
 from hybridpm.model.pose import platform_anchors
+from hybridpm.model.toolframe import ToolFrame
 
 from .base import View
 
@@ -28,6 +34,7 @@ PLATE_COLOR = (96, 168, 112)
 BASE_COLOR = (150, 150, 156)
 JOINT_COLOR = (90, 90, 96)
 BAD_COLOR = (220, 38, 38)
+PIVOT_COLOR = (236, 72, 153)
 
 _MOTOR = np.isin(np.arange(6), MOTOR_LEGS)
 #: Per-leg colours of the bodies and the rods (motor legs blue, piston legs grey).
@@ -44,8 +51,14 @@ class MechanismView:
     bodies, rods, balls : batched mesh handles
         One instance per leg (legs 1..6), placed by ``batched_positions``,
         ``batched_wxyzs`` and ``batched_scales``.
+    base, joints, plate : mesh handles
+        The base plate, the U-joints with the motor bodies, and the platform plate (in the
+        platform frame).
     platform : frame handle
-        At the platform pose; holds the plate.
+        At the platform pose; holds the plate and the tool frame.
+    tool : frame handle
+        The tool frame on the platform (hidden without a tool); holds ``pivot``, a ball
+        at the pivot point.
     """
 
     def __init__(self, scene: viser.SceneApi, design: Design):
@@ -55,6 +68,10 @@ class MechanismView:
         scene.set_up_direction("+z")
         self.platform = scene.add_frame("/platform", axes_length=1.0, axes_radius=1.0)
         self.base_frame = scene.add_frame("/base_frame", axes_length=1.0, axes_radius=1.0)
+        self.tool = scene.add_frame("/platform/tool", axes_length=1.0, visible=False)
+        self.pivot = scene.add_icosphere(
+            "/platform/tool/pivot", radius=1.0, color=PIVOT_COLOR, visible=False
+        )
         self.set_design(design)
 
     def set_design(self, design: Design) -> None:
@@ -73,11 +90,13 @@ class MechanismView:
             section_size=extent / 8,
             # viser fades the grid out 100 units from the camera: far too near in mm.
             fade_distance=5.0 * extent,
-            position=(0.0, 0.0, -s["joint"] - s["base"] - 1.0),
+            position=(0.0, 0.0, meshes.base_top(design) - s["base"] - 1.0),
         )
         base, joints = meshes.base_plate(design), meshes.universal_joints(design)
-        self.scene.add_mesh_simple("/base", base.vertices, base.faces, color=BASE_COLOR)
-        self.scene.add_mesh_simple("/ujoints", joints.vertices, joints.faces, color=JOINT_COLOR)
+        self.base = self.scene.add_mesh_simple("/base", base.vertices, base.faces, color=BASE_COLOR)
+        self.joints = self.scene.add_mesh_simple(
+            "/ujoints", joints.vertices, joints.faces, color=JOINT_COLOR
+        )
         plate = meshes.platform_plate(design)
         self.plate = self.scene.add_mesh_simple(
             "/platform/plate", plate.vertices, plate.faces, color=PLATE_COLOR, opacity=0.9
@@ -86,6 +105,9 @@ class MechanismView:
         for frame in (self.platform, self.base_frame):
             frame.axes_length = axes
             frame.axes_radius = 0.02 * axes
+        self.tool.axes_length = 0.6 * axes
+        self.tool.axes_radius = 0.03 * axes
+        self.pivot.radius = 0.6 * s["ball"]
         closed = design.piston_range[0]
         B = design.base_points
         #: Where each rod starts along its leg: a motor leg's sliding part at the U-joint,
@@ -144,6 +166,15 @@ class MechanismView:
         self.platform.position = pose[:3]
         self.platform.wxyz = quaternion(pose)
 
+    def set_tool(self, tool: ToolFrame | None) -> None:
+        """Show the tool frame and its pivot on the platform (hide them for None)."""
+        shown = tool is not None
+        self.tool.visible = self.pivot.visible = shown
+        if shown:
+            self.tool.position = tool.tcp
+            self.tool.wxyz = quaternion(tool.placement)
+            self.pivot.position = tool.pivot
+
 
 class SceneView(View):
     """The mechanism in the 3D view, following the pose and the construction."""
@@ -155,8 +186,10 @@ class SceneView(View):
         self.scene.configure_environment_map(hdri=None)
         self.mechanism = MechanismView(self.scene, state.design)
         self.mechanism.update(state.pose, state.pose_state.bad_legs)
+        self.mechanism.set_tool(state.tool)
         self.on("design", lambda _: self.mechanism.set_design(self.state.design))
         self.on("pose", self._show)
+        self.on("tool", lambda _: self.mechanism.set_tool(self.state.tool))
         camera = self.ctx.surface.camera
         if camera is not None:
             frame_camera(camera, state.design)

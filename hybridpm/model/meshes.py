@@ -39,12 +39,19 @@ def sizes(design: Design) -> dict[str, float]:
     }
 
 
+def base_top(design: Design) -> float:
+    """Height of the base plate's top: under the lowest U-joint block."""
+    return min(0.0, float(design.base_points[:, 2].min())) - sizes(design)["joint"]
+
+
 def base_plate(design: Design) -> trimesh.Trimesh:
-    """The fixed base: a hexagonal plate under the U-joints, its top at z = 0."""
+    """The fixed base: a hexagonal plate under the U-joints (:func:`base_top`), reaching a
+    little beyond the farthest of them."""
     s = sizes(design)
-    radius = 1.12 * design.outer_radius
+    farthest = float(np.linalg.norm(design.base_points[:, :2], axis=1).max())
+    radius = 1.12 * max(design.outer_radius, farthest)
     plate = trimesh.creation.cylinder(radius=radius, height=s["base"], sections=6)
-    plate.apply_translation([0.0, 0.0, -s["base"] / 2 - s["joint"]])
+    plate.apply_translation([0.0, 0.0, base_top(design) - s["base"] / 2])
     return plate
 
 
