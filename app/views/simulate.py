@@ -29,10 +29,10 @@ from hybridpm.kinematics.trajectory_spec import DEFAULT_SAMPLES, parse_spec
 from hybridpm.model.design import Design
 from hybridpm.model.units import DEFAULT_LENGTH_UNIT, actuators_from_display
 
-from ..jobs import Job, Turn
+from ..jobs import Turn
 from ..text import code_block, plain
-from .base import View
 from .dynamics import MAX_SAMPLES, check_samples, recorded_trajectory
+from .running import RunView
 
 #: One simulation at a time in the process: MuJoCo's warning handler is process-wide.
 MUJOCO = Turn()
@@ -92,7 +92,7 @@ def simulate(request: Request, progress) -> SimulationResult:
         return sim.result()
 
 
-class SimulateView(View):
+class SimulateView(RunView):
     """The motion, the controller, *Run*, *Cancel*, the progress, the status and *Export*.
 
     Attributes
@@ -103,10 +103,11 @@ class SimulateView(View):
 
     title = "Run"
     icon = viser.Icon.ROBOT
+    what = "Simulation"
+    refusal = "Not simulated"
 
     def build(self) -> None:
         gui = self.gui
-        self.request: Request | None = None
         gui.add_markdown(INTRO + "\n\n" + code_block(SPEC_FORMS))
         with gui.add_folder("Motion"):
             self.motion = gui.add_dropdown("Motion", MOTIONS, initial_value=MOTIONS[0])
@@ -155,27 +156,13 @@ class SimulateView(View):
         self.autoplay = gui.add_checkbox(
             "Play when done", True, hint="play the run back once it ends"
         )
-        self.run_button = gui.add_button("Run", icon=viser.Icon.PLAYER_PLAY)
-        self.bind.on_click(self.run_button, self.run)
-        self.cancel_button = gui.add_button("Cancel", icon=viser.Icon.PLAYER_STOP, disabled=True)
-        self.bind.on_click(self.cancel_button, self.cancel)
-        self.progress = gui.add_progress_bar(0.0, animated=True, visible=False)
-        self.status = gui.add_markdown("")
+        self.add_run_controls(simulate, "simulation")
         self.export_button = gui.add_button(
             "Export MuJoCo model",
             icon=viser.Icon.DOWNLOAD,
             hint="the MJCF file of this design, load and effort limits (SI units)",
         )
         self.bind.on_click(self.export_button, self.export)
-        self.job = Job(
-            self.ctx.scheduler,
-            self.state.owner,
-            simulate,
-            self._done,
-            self._failed,
-            on_progress=self._on_progress,
-            name="simulation",
-        )
 
     # ------------------------------------------------------------ inputs
     def _show_spec(self) -> None:
@@ -264,37 +251,8 @@ class SimulateView(View):
         )
 
     # ------------------------------------------------------------ running
-    def run(self) -> bool:
-        """Start simulating the inputs' run in the background (a run still going is
-        cancelled); False (and a message) when the inputs are refused."""
-        try:
-            request = self.make_request()
-        except ValueError as exc:
-            self._reject(str(exc))
-            return False
-        self.request = request
-        self.progress.value = 0.0
-        self.progress.visible = True
-        self.cancel_button.disabled = False
-        self.status.content = (
-            WAITING if MUJOCO.busy else f"**Simulating** {plain(request.label)} ..."
-        )
-        self.state.say(f"Simulation of {request.label} started")
-        self.job.start(request)
-        return True
-
-    def cancel(self) -> None:
-        """Stop the run (its result is dropped; the previous one stays)."""
-        if not self.job.busy:
-            return
-        self.job.cancel()
-        self._idle()
-        self.status.content = "**Cancelled**. The previous results are kept."
-        self.state.say(f"Simulation of {self.request.label} cancelled")
-
-    def _idle(self) -> None:
-        self.progress.visible = False
-        self.cancel_button.disabled = True
+    def running_text(self, request: Request) -> str:
+        return WAITING if MUJOCO.busy else f"**Simulating** {plain(request.label)} ..."
 
     def _on_progress(self, fraction: float) -> None:
         request = self.request
@@ -306,15 +264,6 @@ class SimulateView(View):
             if request.waiting
             else f"**Simulating** {plain(request.label)}: {100 * fraction:.0f} %"
         )
-
-    def _reject(self, why: str) -> None:
-        self.status.content = f"**Not simulated**: {plain(why)}. The previous results are kept."
-        self.state.warn("Simulation not run", why)
-
-    def _failed(self, args, exc: Exception) -> None:
-        self._idle()
-        why = str(exc) if isinstance(exc, ValueError) else f"{type(exc).__name__}: {exc}"
-        self._reject(why)
 
     def _done(self, args, result: SimulationResult) -> None:
         (request,) = args

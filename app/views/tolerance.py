@@ -39,8 +39,7 @@ from hybridpm.kinematics.jacobian import conditioning
 from hybridpm.model.design import Design
 from hybridpm.model.toolframe import ToolFrame
 
-from ..jobs import Job
-from .base import View
+from .running import RunView
 
 #: Most machines sampled and most task poses of one study in the app.
 MAX_SAMPLES = 100_000
@@ -185,13 +184,13 @@ def thinned(poses: np.ndarray, most: int) -> np.ndarray:
     return poses[np.linspace(0, len(poses) - 1, most).round().astype(int)]
 
 
-class ToleranceView(View):
+class ToleranceView(RunView):
     """The tolerance boxes, ``Samples``, ``Distribution``, ``Seed``, the task, ``Run``,
     ``Cancel``, the progress and the results.
 
     Attributes
     ----------
-    study : Study or None
+    request : Study or None
         The inputs of the last run started.
     result : ToleranceResult or None
         The last result shown.
@@ -199,10 +198,10 @@ class ToleranceView(View):
 
     title = "Tolerances"
     icon = viser.Icon.RULER_MEASURE
+    what = "Tolerance study"
 
     def build(self) -> None:
         gui = self.gui
-        self.study: Study | None = None
         self.result: ToleranceResult | None = None
         gui.add_markdown(INTRO)
         with gui.add_folder("Tolerances"):
@@ -235,22 +234,8 @@ class ToleranceView(View):
                 step=1,
                 hint="grid points along each edge, about the current position",
             )
-        self.run_button = gui.add_button("Run", icon=viser.Icon.PLAYER_PLAY)
-        self.bind.on_click(self.run_button, self.run)
-        self.cancel_button = gui.add_button("Cancel", icon=viser.Icon.PLAYER_STOP, disabled=True)
-        self.bind.on_click(self.cancel_button, self.cancel)
-        self.progress = gui.add_progress_bar(0.0, animated=True, visible=False)
-        self.status = gui.add_markdown("")
+        self.add_run_controls(run_study, "tolerance")
         self.results = gui.add_markdown("")
-        self.job = Job(
-            self.ctx.scheduler,
-            self.state.owner,
-            run_study,
-            self._done,
-            self._failed,
-            on_progress=self._on_progress,
-            name="tolerance",
-        )
 
     # ------------------------------------------------------------ inputs
     def task_poses(self) -> tuple[str, np.ndarray, list[str]]:
@@ -263,7 +248,7 @@ class ToleranceView(View):
                     "Task: the recording holds no samples; record some with Sample data in the "
                     "Record tab, or choose Workspace box"
                 )
-            poses, label = recording.poses, f"the recording, {len(recording):,} samples"
+            poses, label = recording.poses, f"the recording of {len(recording):,} samples"
             if len(poses) > MAX_POSES:
                 notes.append(f"The recording was thinned evenly to {MAX_POSES:,} poses.")
                 poses = thinned(poses, MAX_POSES)
@@ -288,7 +273,7 @@ class ToleranceView(View):
             )
         return label, poses[keep], notes
 
-    def make_study(self) -> Study:
+    def make_request(self) -> Study:
         """The study the inputs describe; ValueError names the bad input."""
         values = {}
         for key, label, _, _ in TOLERANCES:
@@ -322,49 +307,8 @@ class ToleranceView(View):
         )  # fmt: skip
 
     # ------------------------------------------------------------ running
-    def run(self) -> bool:
-        """Start the study of the inputs in the background (a study still running is
-        cancelled); False (and a message) when the inputs are refused."""
-        try:
-            study = self.make_study()
-        except ValueError as exc:
-            self._reject(str(exc))
-            return False
-        self.study = study
-        self.progress.value = 0.0
-        self.progress.visible = True
-        self.cancel_button.disabled = False
-        self.status.content = (
-            f"**Running**: {study.samples:,} machines over {len(study.poses):,} poses ..."
-        )
-        self.state.say(f"Tolerance study started: {study.samples} machines, {study.label}")
-        self.job.start(study)
-        return True
-
-    def cancel(self) -> None:
-        """Stop the study (the previous results stay)."""
-        if not self.job.busy:
-            return
-        self.job.cancel()
-        self._idle()
-        self.status.content = "**Cancelled**. The previous results are kept."
-        self.state.say("Tolerance study cancelled")
-
-    def _idle(self) -> None:
-        self.progress.visible = False
-        self.cancel_button.disabled = True
-
-    def _on_progress(self, fraction: float) -> None:
-        if self.job.busy:
-            self.progress.value = 100.0 * fraction
-
-    def _reject(self, why: str) -> None:
-        self.status.content = f"**Not run**: {why}. The previous results are kept."
-        self.state.warn("Tolerance study not run", why)
-
-    def _failed(self, args, exc: Exception) -> None:
-        self._idle()
-        self._reject(str(exc) if isinstance(exc, ValueError) else f"{type(exc).__name__}: {exc}")
+    def running_text(self, study: Study) -> str:
+        return f"**Running**: {study.samples:,} machines over {len(study.poses):,} poses ..."
 
     def _done(self, args, result: ToleranceResult) -> None:
         (study,) = args
@@ -375,6 +319,7 @@ class ToleranceView(View):
         top = shares_by_kind(result)
         largest = max(top, key=lambda t: t[1])[0] if top else "none"
         self.state.say(
-            f"Tolerance study: {PERCENTILE:g}th percentile {result.position_pct:.4g} mm, "
-            f"{math.degrees(result.orientation_pct):.4g} deg; largest contribution: {largest}"
+            f"Tolerance study of {study.label}: {PERCENTILE:g}th percentile "
+            f"{result.position_pct:.4g} mm, {math.degrees(result.orientation_pct):.4g} deg; "
+            f"largest contribution: {largest}"
         )

@@ -355,7 +355,8 @@ def test_an_imported_trajectory_is_checked_as_the_core_checks_it_and_plays(sessi
         ),
         (data.replace(b"\n0.05,", b"\n0.05x,", 1), "line 3: column 1 is not a number"),
         (
-            b"time_s,x_mm,y_mm,z_mm,roll_deg,pitch_deg,yaw_deg\n1,0,0,2000,0,0,0\n0,0,0,2000,0,0,0\n",
+            b"time_s,x_mm,y_mm,z_mm,roll_deg,pitch_deg,yaw_deg\n"
+            b"1,0,0,2000,0,0,0\n0,0,0,2000,0,0,0\n",
             "line 3: time 0 s is before",
         ),
         (b"\xff", "line 1: not UTF-8 text"),
