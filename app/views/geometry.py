@@ -71,6 +71,7 @@ class GeometryView(View):
             self.upload = gui.add_upload_button(
                 "Open design file",
                 icon=viser.Icon.FILE_UPLOAD,
+                mime_type=".json,application/json",
                 hint="a JSON design file (at most 1 MB), e.g. from hybridpm calibrate --out",
             )
             self.bind.on_upload(self.upload, self._on_upload)

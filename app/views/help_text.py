@@ -13,7 +13,13 @@ piston lengths. A leg drawn **red** has an actuator or a joint outside its limit
 status line says which.
 
 **Construction**: inner and outer radius of the leg anchors and the maximum piston stroke
-(mm). The outer radius must exceed the inner one; a rejected value is put back.
+(mm). The outer radius must exceed the inner one; a rejected value is put back. *Open design
+file* applies a JSON design file (a built machine's leg geometry included, shown as a table),
+*Save design file* downloads the design; on a leg geometry a radius change resets it unless
+*Keep leg geometry* is ticked.
+
+**Tool**: a tool centre point and orientation on the platform and a pivot point; with a tool
+set the pose sliders are the tool's command and roll, pitch, yaw turn about the pivot.
 
 **Analysis**: *Demonstration* moves the platform smoothly through random reachable poses;
 untick it or double-click the 3D view to stop. *Reset position* puts the platform at
@@ -36,7 +42,12 @@ singular, a motor leg along its radial axis) and the inverse condition number (1
 **Sweep**: move one or more actuators over a range (the thesis's cases 4.2.1 to 4.2.5 or your
 own) and plot the platform position and orientation, by path tracking and by Newton.
 
-**Replay**: open an `.ikd` file (up to 50 MB) and play it back with the time slider.
+**Replay**: open an `.ikd` file (up to 50 MB) and play it back with the time slider; its
+design and tool frame are applied.
+
+**Trajectory**: open a trajectory CSV (`time_s,x_mm,...,yaw_deg`): it is checked against the
+limits and singularities, can be played on the mechanism, and *Export setpoints* downloads
+the actuator setpoints of it, of the recording or of the Replay file at a chosen rate.
 
 **Dynamics**: mass properties and a motion give the motor torques and piston forces over
 time; the efforts that hold the platform show live under the readouts.
@@ -56,10 +67,15 @@ objectives appears as a chart; pick a design and *Apply to the construction* to 
 replayed on it, ending at its worst pose. One optimisation runs at a time on a server; *Cancel*
 keeps the front found so far.
 
+**Tolerances**: the pose error of machines built within given tolerances over the recording
+or a box about the current pose: its 95th percentile, the worst case and which tolerance
+matters most.
+
 **Workspace**: the reachable positions at the current orientation, with their volume, the
 accuracy ellipsoid at the platform and the yaw range.
 
 **3D view**: drag to orbit, scroll to zoom, right-drag to pan. The motors sit on the
-radial first axes of the U-joints of the inner legs; a piston's rod slides out of its
-housing.
+first axes of the U-joints of the inner legs (radial in the thesis design); a piston's rod
+slides out of its housing. With a tool set, its frame and a pink ball at the pivot ride on
+the platform.
 """

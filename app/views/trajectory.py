@@ -180,6 +180,7 @@ class TrajectoryView(View):
         self.upload = gui.add_upload_button(
             "Open trajectory CSV",
             icon=viser.Icon.FILE_UPLOAD,
+            mime_type=".csv,text/csv,text/plain",
             hint=f"a trajectory CSV (at most {MAX_BYTES // 2**20} MB, {MAX_LINES:,} lines)",
         )
         self.bind.on_upload(self.upload, self._on_upload)
