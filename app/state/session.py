@@ -498,10 +498,11 @@ class SessionState:
                     f"{design.stroke:g} mm"
                     + ("." if design.is_nominal else ", with its own leg geometry.")
                 )
-            if data.tool is not None and data.tool != self.tool:
-                self.set_tool(data.tool)
+            tool = data.tool if data.tool is not None and not data.tool.is_identity else None
+            if tool is not None and tool != self.tool:
+                self.set_tool(tool)
                 notes.append(
-                    f"The file's tool frame was applied ({tool_text(data.tool)}): the pose "
+                    f"The file's tool frame was applied ({tool_text(tool)}): the pose "
                     "sliders show its commands."
                 )
             from_ik = actuators_to_display(inverse_kinematics(design, motion.poses))

@@ -24,7 +24,7 @@ from app.views.replay import ReplayView
 from app.views.scene import SceneView
 from app.views.tolerance import ToleranceView, shares_by_kind
 from app.views.tool import ToolView
-from app.views.trajectory import TrajectoryView
+from app.views.trajectory import MAX_LINES, TrajectoryView
 from hybridpm.analysis.parameters import GeometryParameters
 from hybridpm.analysis.tolerance import tolerance_study, tolerance_vector
 from hybridpm.analysis.trajectory_check import check_trajectory
@@ -360,6 +360,7 @@ def test_an_imported_trajectory_is_checked_as_the_core_checks_it_and_plays(sessi
             "line 3: time 0 s is before",
         ),
         (b"\xff", "line 1: not UTF-8 text"),
+        (b"\n" * (MAX_LINES + 1), f"{MAX_LINES + 2:,} lines; the app reads at most"),
     ):
         view.open_file("bad.csv", content)
         wait(view.job)
