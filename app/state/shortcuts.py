@@ -116,11 +116,13 @@ class Shortcuts:
                 self.nudge(presses)
 
     def nudge(self, presses: np.ndarray) -> None:
-        """Move the pose by ``presses`` (6,) steps; a pose out of range is refused and said."""
+        """Move the pose by ``presses`` (6,) steps, as the pose sliders do: the command in
+        the tool frame when one is set (turns about its pivot); a pose out of range is
+        refused and said."""
         mm, deg = self.step
         delta = pose_from_display(presses * np.array([mm] * 3 + [deg] * 3))
         try:
-            self.state.set_pose(self.state.pose + delta, source="user")
+            self.state.set_command(self.state.command + delta, source="user")
         except ValueError as exc:
             self.state.warn("Key nudge refused", f"{exc}; the pose is kept")
 

@@ -247,6 +247,9 @@ def tool_sliders_set_the_platform_pose_and_rotations_keep_the_pivot(session):
     for k, angle in ((3, 8.0), (4, -6.0), (5, 25.0), (3, -12.0)):
         pose_view.sliders[k].value = angle
         np.testing.assert_allclose(pivot_position(tool, state.pose), pivot, atol=1e-9)
+    # So do the arrow keys: they nudge the command too.
+    state.keys.nudge(np.array([0, 0, 0, 2, -1, 3]))
+    np.testing.assert_allclose(pivot_position(tool, state.pose), pivot, atol=1e-9)
     assert f"{pivot[0]:.2f}, {pivot[1]:.2f}, {pivot[2]:.2f} mm" in readouts.tool_line.content
     np.testing.assert_allclose(mechanism.tool.position, tool.tcp)
     np.testing.assert_allclose(mechanism.pivot.position, tool.pivot)
