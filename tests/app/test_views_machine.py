@@ -1,7 +1,8 @@
-"""The built machine in the app without a browser: a design file opened and saved, the leg
-geometry table, radius changes on a general geometry, the scene drawn at a perturbed
-machine's points, and the tool frame (pose sliders, pivot, readouts, recordings, replays),
-each against the core called directly."""
+"""The built machine in the app without a browser, each feature against the core called
+directly: a design file opened and saved, the leg geometry table, radius changes on a
+general geometry, the scene drawn at a perturbed machine's points, the tool frame (pose
+sliders, pivot, keys, readouts, recordings, replays), trajectory CSVs checked and played,
+setpoints of every source, and the tolerance study; bad input named, the state kept."""
 
 from __future__ import annotations
 
