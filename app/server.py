@@ -16,10 +16,10 @@ from .session import DEFAULT_DESIGN, Session
 from .shared import Shared
 from .surface import Surface
 from .text import plain
+from .views.replay import MAX_BYTES
 
 # A frame of a tab that has just closed, sent before its session closes: nothing is lost.
 warnings.filterwarnings("ignore", message="Queued a .* on a closed connection")
-from .views.replay import MAX_BYTES
 
 #: Sessions one server holds at most unless told otherwise (each costs about 20 MB and a
 #: share of two cores).
