@@ -311,3 +311,14 @@ def test_playing_to_the_end_draws_the_recorded_actuators(session):
     np.testing.assert_allclose(t, rows[:, 0])
     np.testing.assert_allclose(np.array(series).T, rows[:, 7:13])
     assert panel.time_slider.value == pytest.approx(rows[-1, 0], abs=1e-9)
+
+
+def test_assembly_modes_at_zero_height_end_with_a_message(session):
+    panel = session.view(ActuatorsView)
+    session.state.set_pose(np.zeros(6))  # the platform in the base plane: z = 0
+    press(panel.modes_button)
+    wait_for(lambda: not panel.search.busy, timeout=60, what="the search's end")
+    wait_for(lambda: not panel.search_bar.visible, what="the search bar to go")
+    assert not panel.modes_button.disabled
+    assert "could not be found" in panel.modes_text.content
+    assert any("Assembly modes not found" in line for line in session.state.log)
