@@ -12,6 +12,7 @@ from browser import number_box, open_page, open_tab, slider_thumb, type_keys, wa
 from PIL import Image
 from support import DEFAULT
 
+from app import viser_hooks
 from app.views.actuators import ActuatorsView
 from app.views.dynamics import DynamicsView
 from app.views.file import FileView
@@ -200,7 +201,7 @@ def test_sample_data_and_save_download_an_ikd_file(ui, tmp_path):
     for x in (120.0, 240.0, 360.0):
         session.state.set_pose(DEFAULT.reset_pose + [x, 0, 0, 0, 0, 0])
     with page.expect_download() as info:
-        page.get_by_role("button", name="Save").click()
+        page.get_by_role("button", name="Save", exact=True).click()
     path = tmp_path / "saved.ikd"
     info.value.save_as(path)
     assert info.value.suggested_filename == "untitled.ikd"
@@ -213,7 +214,7 @@ def test_sample_data_and_save_download_an_ikd_file(ui, tmp_path):
 
 def upload(page, path) -> None:
     with page.expect_file_chooser() as chooser:
-        page.get_by_role("button", name="Open .ikd").click()
+        page.get_by_role("button", name="Open .ikd", exact=True).click()
     chooser.value.set_files(str(path))
 
 
@@ -238,7 +239,7 @@ def test_an_uploaded_recording_replays_and_a_malformed_one_is_refused(ui, tmp_pa
     good.write_text(format_ikd(DEFAULT, rows))
     upload(page, good)
     wait_for(lambda: "recorded.ikd" in body(page) and "8 samples" in body(page), what="opened")
-    page.get_by_role("button", name="Play").click()
+    page.get_by_role("button", name="Play", exact=True).click()
     wait_for(
         lambda: any("Replay of recorded.ikd finished" in line for line in session.state.log),
         what="the end",
@@ -260,7 +261,7 @@ def test_a_hostile_file_name_is_shown_as_text_and_inline_script_is_blocked(ui, s
     )
     name = '<iframe srcdoc="<script>parent.pwned=1</script>"></iframe>ok.ikd'
     with page.expect_file_chooser() as chooser:
-        page.get_by_role("button", name="Open .ikd").click()
+        page.get_by_role("button", name="Open .ikd", exact=True).click()
     chooser.value.set_files(
         {"name": name, "mimeType": "text/plain", "buffer": format_ikd(DEFAULT, rows).encode()}
     )
@@ -275,6 +276,26 @@ def test_a_hostile_file_name_is_shown_as_text_and_inline_script_is_blocked(ui, s
     assert page.evaluate("() => window.pwned") is None
     page.evaluate("() => document.querySelectorAll('iframe').forEach(f => f.remove())")
     errors.clear()  # the block, reported on the console, was the point
+
+
+def test_an_upload_over_the_cap_is_refused_before_the_server_holds_it(ui, app, tmp_path):
+    page, session = ui
+    open_tab(page, "Data")
+    open_tab(page, "Replay")
+    huge = tmp_path / "huge.ikd"
+    with huge.open("wb") as f:
+        f.truncate(60 * 2**20)
+    held, before = [], session.state.replay
+    upload(page, huge)
+    wait_for(
+        lambda: (
+            held.append(app.uploads.in_flight(viser_hooks._all_transfers(app.uploads)))
+            or "huge.ikd has 60.0 MB, more than the 50 MB accepted" in body(page)
+        ),
+        what="the refusal",
+    )
+    assert max(held) == 0  # no byte of it was ever buffered
+    assert session.state.replay is before
 
 
 def test_two_pages_are_independent_and_closing_frees_a_session(app, browser):
@@ -335,7 +356,7 @@ def test_the_analysis_tabs_draw_their_results(ui):
         what="the workspace and ellipsoid nodes",
     )
     open_tab(page, "Dynamics")
-    page.get_by_role("button", name="Compute").click()
+    page.get_by_role("button", name="Compute", exact=True).click()
     wait_for(lambda: session.view(DynamicsView).result is not None, what="the dynamics")
     wait_for(lambda: "Computed" in body(page), what="the results")
     wait_for(lambda: page.locator(".uplot-container canvas").count() >= 2, what="the plots")
