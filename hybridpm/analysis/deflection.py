@@ -11,10 +11,14 @@ unloaded stiffness at the commanded pose; the two differ by O(|w|^2).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
+from ..kinematics.inverse import inverse_kinematics
+from ..kinematics.jacobian import SINGULARITY_TOL, scaled_jacobians, singularity_codes
 from ..model.design import Design
 from ..model.pose import as_batch, euler_from_matrix, rotation_matrix, wrap_angle
 from ..model.units import DEFAULT_LENGTH_UNIT, length_scale, si_design, si_linear
@@ -29,8 +33,9 @@ from .stiffness_kernel import (
 )
 
 _EYE3 = np.eye(3)
-# tensordot(phi, _SKEW_OF, 1) is [phi]x, shape (N, 3, 3).
-_SKEW_OF = np.ascontiguousarray(LEVI_CIVITA.transpose(2, 0, 1))
+# (phi @ _SKEW_OF).reshape(N, 3, 3) is [phi]x: one product (tensordot's overhead is most of
+# a single pose's cost).
+_SKEW_OF = np.ascontiguousarray(LEVI_CIVITA.transpose(2, 0, 1)).reshape(3, 9)
 
 #: Newton steps at most before a pose counts as not converged.
 MAX_ITERATIONS = 30
@@ -45,7 +50,7 @@ def rotation_from_vector(phi: np.ndarray) -> np.ndarray:
     # Series below 1e-4 rad, where the closed forms lose digits.
     a = np.where(small, 1.0 - angle2 / 6.0, np.sin(safe) / safe)
     b = np.where(small, 0.5 - angle2 / 24.0, (1.0 - np.cos(safe)) / (safe * safe))
-    S = np.tensordot(phi, _SKEW_OF, axes=1)
+    S = (phi @ _SKEW_OF).reshape(-1, 3, 3)
     return _EYE3 + a[:, None, None] * S + b[:, None, None] * np.matmul(S, S)
 
 
@@ -144,6 +149,68 @@ def _newton(ds, t, R, q0, k, load, stewart, tol, scale):
     return stiffness, converged, iterations
 
 
+class Springs(NamedTuple):
+    """The actuator springs at commanded poses (batch last), SI.
+
+    Attributes
+    ----------
+    k : array (6, n)
+        Spring constants.
+    rows : array (6, 6, n)
+        Rows of A = dq/dx (:attr:`ElasticLegs.rows`).
+    rest : array (6, n)
+        Geometric actuator coordinates, where the springs relax.
+    first_kind : callable
+        det(A^T diag(k) A) (n,) -> True (n,) at a first-kind or combined singularity.
+    second_kind : array (n,) of bool
+        A motor leg on its axis.
+    """
+
+    k: np.ndarray
+    rows: np.ndarray
+    rest: np.ndarray
+    first_kind: Callable[[np.ndarray], np.ndarray]
+    second_kind: np.ndarray
+
+
+def springs_of_legs(ds, t0, R0, actuators, stewart, scale) -> Springs:
+    """The springs at poses (t0 (n, 3), R0 (n, 3, 3)) of the SI design ``ds``, whose
+    characteristic length is ``scale`` (m), from their leg geometry."""
+    legs = ElasticLegs(ds, t0, R0, stewart=stewart)
+    k = actuators.values(legs.length.T, stewart=stewart).T
+    return Springs(
+        k,
+        legs.rows,
+        legs.coordinates,
+        lambda det: legs.first_kind(k, det, scale),
+        legs.second_kind(scale),
+    )
+
+
+def springs_at_hand(
+    design, poses, actuators, jacobians, readings=None, length_unit=DEFAULT_LENGTH_UNIT
+) -> Springs:
+    """The springs at poses (N, 6) (design unit) from their J_x (N, 6, 6) and J_q (N, 6)
+    (design unit) and readings (N, 6; None: the inverse kinematics): A = diag(J_q)^-1 J_x
+    in SI and the rest coordinates the readings without their offsets.  The singular
+    flags are :func:`hybridpm.singularity`'s on these Jacobians."""
+    n = len(poses)
+    s = length_scale(length_unit)
+    jx, jq = scaled_jacobians(
+        np.reshape(jacobians[0], (n, 6, 6)), np.reshape(jacobians[1], (n, 6)), s
+    )
+    q = inverse_kinematics(design, poses) if readings is None else np.reshape(readings, (n, 6))
+    rest = (q - design.derived.offsets).T
+    rest[3:] *= s
+    # The motor legs' lengths only matter for the Stewart counterpart (not at hand here).
+    k = actuators.values(np.concatenate([np.full((3, n), np.nan), rest[3:]]).T).T
+    with np.errstate(invalid="ignore", over="ignore"):
+        codes = singularity_codes(jx, jq[:, :3], design.characteristic_length * s, SINGULARITY_TOL)
+        rows = (jx / jq[:, :, None]).transpose(2, 1, 0)
+    first = codes % 2 == 1
+    return Springs(k, rows, rest, lambda det: first, codes >= 2)
+
+
 def deflection(
     design: Design,
     poses,
@@ -153,6 +220,8 @@ def deflection(
     *,
     stewart: bool = False,
     tol: float = 1e-12,
+    jacobians: tuple[np.ndarray, np.ndarray] | None = None,
+    readings=None,
 ) -> Deflection:
     """Deflection of the platform from commanded poses (6,) or (N, 6) under ``load``.
 
@@ -168,25 +237,37 @@ def deflection(
         times the characteristic length (position plus that length times the angle); the
         reported stiffness is the tangent at the last iterate, within about sqrt(tol) of
         the equilibrium.
+    jacobians : (J_x (6, 6) or (N, 6, 6), J_q (6,) or (N, 6)), optional
+        The constraint Jacobians of the poses in the design unit when already at hand
+        (:func:`~hybridpm.kinematics.jacobian.constraint_jacobians`, not for the Stewart
+        counterpart); they replace the leg geometry at the commanded poses.
+    readings : array (6,) or (N, 6), optional
+        With ``jacobians``: the actuator readings of the poses (their inverse kinematics
+        by default).
     """
     arr, single = as_batch(poses, 6)
+    if jacobians is not None and stewart:
+        raise ValueError("jacobians at hand are the hybrid's: not for the Stewart counterpart")
     ds = si_design(design, length_unit)
     ps = si_linear(arr, length_unit)
     scale = ds.characteristic_length
     t0, R0 = ps[:, :3], rotation_matrix(ps)
     with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
-        legs0 = ElasticLegs(ds, t0, R0, stewart=stewart)
-        k = actuators.values(legs0.length.T, stewart=stewart).T
-        linear, det = spd_solve(gram(legs0.rows, k), load.wrench(R0).T)
+        if jacobians is None:
+            springs = springs_of_legs(ds, t0, R0, actuators, stewart, scale)
+        else:
+            springs = springs_at_hand(design, arr, actuators, jacobians, readings, length_unit)
+        k = springs.k
+        linear, det = spd_solve(gram(springs.rows, k), load.wrench(R0).T)
         linear = linear.T
         # No deflection at a singular pose: infinite along a locked motion (first kind),
         # an infinite stiffness the tangent cannot hold (second kind).
-        linear[legs0.first_kind(k, det, scale) | legs0.second_kind(scale)] = np.nan
+        linear[springs.first_kind(det) | springs.second_kind] = np.nan
         # Newton starts from the linear estimate, whose error is already O(|w|^2).
         t = t0 + linear[:, :3]
         R = rotation_from_vector(linear[:, 3:]) @ R0
         stiffness, converged, iterations = _newton(
-            ds, t, R, legs0.coordinates, k, load, stewart, tol, scale
+            ds, t, R, springs.rest, k, load, stewart, tol, scale
         )
         exact = np.concatenate([t - t0, rotation_vector(R @ np.swapaxes(R0, 1, 2))], axis=1)
     exact[~converged] = np.nan

@@ -173,6 +173,7 @@ def gram(rows: np.ndarray, k: np.ndarray) -> np.ndarray:
 LEVI_CIVITA = np.zeros((3, 3, 3))
 LEVI_CIVITA[1, 2, 0], LEVI_CIVITA[2, 0, 1], LEVI_CIVITA[0, 1, 2] = -1.0, -1.0, -1.0
 LEVI_CIVITA[2, 1, 0], LEVI_CIVITA[0, 2, 1], LEVI_CIVITA[1, 0, 2] = 1.0, 1.0, 1.0
+_LEVI_ROWS = LEVI_CIVITA.reshape(9, 3)
 _EYE = np.eye(3)[:, :, None]
 
 
@@ -210,7 +211,7 @@ def tangent_stiffness(
     K -= gram(legs.rows[:, pistons], beta)
     # Pistons: beta Jd^T Jd = beta [[I, -[r]x], [[r]x, |r|^2 I - r r^T]]; |r| = |p|.
     arm_p = legs.arm[:, pistons]
-    skew = np.tensordot(LEVI_CIVITA, (arm_p * beta).sum(axis=1), axes=1)
+    skew = (_LEVI_ROWS @ (arm_p * beta).sum(axis=1)).reshape(3, 3, -1)
     K[:3, 3:] -= skew
     K[3:, :3] += skew
     K[:3, :3] += beta.sum(axis=0) * _EYE

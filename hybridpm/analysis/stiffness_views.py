@@ -16,10 +16,11 @@ import numpy as np
 from ..model.design import Design
 from ..model.units import DEFAULT_LENGTH_UNIT, si_design
 from .compliance import Compliance, compliance, compliance_from, weakest_stiffness
-from .deflection import deflection
+from .deflection import deflection, springs_at_hand
 from .elastic import ActuatorStiffness, PlatformLoad
 from .inputs import orientation_arg
 from .reachable import reachable_grid
+from .stiffness_kernel import gram
 from .workspace import search_box
 
 #: Most grid nodes of one stiffness map: beyond it a ValueError, not a MemoryError.
@@ -60,22 +61,64 @@ def stiffness_readout(
     length_unit=DEFAULT_LENGTH_UNIT,
     *,
     stewart: bool = False,
+    jacobians: tuple[np.ndarray, np.ndarray] | None = None,
+    readings=None,
 ) -> StiffnessReadout:
-    """The stiffness readout of a commanded pose (6,) under ``load`` (None: unloaded)."""
+    """The stiffness readout of a commanded pose (6,) under ``load`` (None: unloaded).
+
+    ``jacobians`` (J_x (6, 6), J_q (6,), design unit) and ``readings`` (6,), the actuator
+    values of the pose, when already at hand (a live view's pose state): they replace the
+    leg geometry at the commanded pose, with the same result (see
+    :func:`~hybridpm.analysis.deflection.deflection`).
+    """
     pose = np.asarray(pose, dtype=float)
     if pose.shape != (6,):
         raise ValueError(f"pose must have shape (6,), got {pose.shape}")
+    if jacobians is not None and stewart:
+        raise ValueError("jacobians at hand are the hybrid's: not for the Stewart counterpart")
+    length = si_design(design, length_unit).characteristic_length
     if load is None or load.is_zero:
-        part = compliance(design, pose, actuators, None, length_unit, stewart=stewart)
+        if jacobians is None:
+            part = compliance(design, pose, actuators, None, length_unit, stewart=stewart)
+        else:
+            part = _unloaded_at_hand(design, pose, actuators, jacobians, readings, length_unit)
         K, exact, linear = part.stiffness, np.zeros(6), np.zeros(6)
     else:
-        d = deflection(design, pose, actuators, load, length_unit, stewart=stewart)
-        length = si_design(design, length_unit).characteristic_length
+        d = deflection(
+            design,
+            pose,
+            actuators,
+            load,
+            length_unit,
+            stewart=stewart,
+            jacobians=jacobians,
+            readings=readings,
+        )
         K, exact, linear = d.stiffness, d.exact, d.linear
         part = compliance_from(K, length, load.conservative)
     return StiffnessReadout(
         float(part.min_translational), float(part.min_rotational), part, K, exact, linear
     )
+
+
+def _unloaded_at_hand(
+    design: Design,
+    pose,
+    actuators: ActuatorStiffness,
+    jacobians: tuple[np.ndarray, np.ndarray],
+    readings=None,
+    length_unit=DEFAULT_LENGTH_UNIT,
+) -> Compliance:
+    """:func:`~hybridpm.analysis.compliance.compliance` of the unloaded platform at one pose
+    (6,) from its J_x (6, 6) and J_q (6,) (design unit) and readings (6,) at hand:
+    K = A^T diag(k) A with A = diag(J_q)^-1 J_x in SI, infinite at a second-kind pose."""
+    length = si_design(design, length_unit).characteristic_length
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        springs = springs_at_hand(
+            design, np.reshape(pose, (1, 6)), actuators, jacobians, readings, length_unit
+        )
+        K = gram(springs.rows, springs.k)[:, :, 0]
+    return compliance_from(K, length, True, springs.second_kind)
 
 
 @dataclass(frozen=True)
