@@ -30,6 +30,8 @@ from .views.scene import SceneView
 from .views.simcharts import SimulationChartsView
 from .views.simulate import SimulateView
 from .views.simwatch import SimulationWatchView
+from .views.stiffness import StiffnessReadoutView, StiffnessView
+from .views.stiffness_map import StiffnessMapView
 from .views.sweep import SweepView
 from .views.synthesis import SynthesisView
 from .views.workspace import WorkspaceView, YawRangeView
@@ -54,7 +56,7 @@ class Mode:
 
 
 SCENE = (SceneView,)
-ABOVE = (ReadoutsView, EffortsView)
+ABOVE = (ReadoutsView, EffortsView, StiffnessReadoutView)
 MODES = (
     Mode("Explore", viser.Icon.ARROWS_MOVE, (PoseView, ActuatorsView, ConstructionView)),
     Mode(
@@ -64,9 +66,10 @@ MODES = (
             Tab(
                 "Workspace",
                 viser.Icon.BOX,
-                (WorkspaceView, AccuracyView, YawRangeView, FiguresView),
+                (WorkspaceView, StiffnessMapView, AccuracyView, YawRangeView, FiguresView),
             ),
             DynamicsView,
+            StiffnessView,
             SweepView,
         ),
     ),

@@ -11,7 +11,8 @@ change, holding the session lock, inside one ``batch()`` (the app's atomic GUI u
 Kinds of change: ``"design"`` (before the pose it moves), ``"pose"`` (every new pose;
 ``source`` says who moved it), ``"settled"`` (the pose for the heavier analyses, at most
 every :data:`SETTLE_INTERVAL`, always ending on the latest), ``"load"`` (the mass
-properties), ``"log"``, ``"notice"`` (a message for a notification), ``"recording"``,
+properties), ``"stiffness"`` (the actuator stiffnesses), ``"workspace"`` (a computed
+workspace to share), ``"log"``, ``"notice"`` (a message for a notification), ``"recording"``,
 ``"file"``, ``"demo"``, ``"replay"``, ``"task"`` and ``"simulation"`` (see
 :class:`~app.state.simulation.SimulationPlayback`).
 
@@ -31,6 +32,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hybridpm.analysis.stiffness_views import StiffnessReadout
+from hybridpm.analysis.workspace import PositionWorkspace
 from hybridpm.io.ikd import IKDData, format_ikd
 from hybridpm.io.recording import MAX_SAMPLES, Recording
 from hybridpm.kinematics.inverse import inverse_kinematics
@@ -43,6 +46,8 @@ from .load import MassInputs
 from .motions import DEMO_RATE, DemoMotion, DemoStuck, ReplayMotion, TaskMotion
 from .pose import PoseState, pose_ranges
 from .simulation import SimulationPlayback
+from .stiffness import LABELS as STIFFNESS_LABELS
+from .stiffness import StiffnessInputs, readout_of
 
 #: Seconds between two "settled" changes (the heavier analyses) while the pose moves.
 SETTLE_INTERVAL = 0.1
@@ -122,6 +127,10 @@ class SessionState:
         self.file_name = "untitled.ikd"
         self.load = MassInputs()
         self._massprops = (self.design, self.load, self.load.build(self.design))
+        self.stiffness = StiffnessInputs()
+        self._readout: tuple | None = None
+        self.workspace: PositionWorkspace | None = None
+        self.workspace_design: Design | None = None
         self.log: deque[str] = deque(maxlen=LOG_LINES)
         self._rng = np.random.default_rng(seed)
         self._settled = Coalescer(scheduler, self.owner, self._emit_settled, SETTLE_INTERVAL)
@@ -280,6 +289,34 @@ class SessionState:
             self.say(f"{LOAD_LABELS[field][0]} changed to: {getattr(candidate, field)}")
             self._emit("load")
             self._settled.request()
+
+    # ------------------------------------------------------------ stiffness
+    def set_stiffness(self, field: str, value) -> None:
+        """Change one actuator stiffness (see :class:`~app.state.stiffness.StiffnessInputs`);
+        ValueError naming the field when the value is not valid (nothing changes then)."""
+        candidate = self.stiffness.changed(field, value)
+        with self.changing():
+            self.stiffness = candidate
+            label, unit, _ = STIFFNESS_LABELS[field]
+            self.say(f"{label} changed to: {getattr(candidate, field):g} {unit}")
+            self._emit("stiffness")
+
+    @property
+    def stiffness_readout(self) -> StiffnessReadout:
+        """The stiffness readout of the current pose under the load's weight, computed once
+        per pose, load and actuator stiffnesses (:func:`~app.state.stiffness.readout_of`)."""
+        key = (self.pose_state, self.massprops, self.stiffness)
+        cached = self._readout
+        if cached is None or any(a is not b for a, b in zip(cached[0], key, strict=True)):
+            self._readout = cached = (key, readout_of(*key))
+        return cached[1]
+
+    # ------------------------------------------------------------ workspace
+    def set_workspace(self, design: Design, workspace: PositionWorkspace) -> None:
+        """Share a computed constant-orientation workspace of ``design``."""
+        with self.changing():
+            self.workspace, self.workspace_design = workspace, design
+            self._emit("workspace")
 
     # ------------------------------------------------------------ recording
     def start_sampling(self) -> None:

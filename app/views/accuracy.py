@@ -7,13 +7,12 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from viser.transforms import SO3
 
 from hybridpm.analysis.accuracy import DEFAULT_PISTON_SIGMA, ErrorEllipsoid, ellipsoid_from_jacobian
-from hybridpm.model import meshes
 
 from ..binding import SETTLE
 from .base import View
+from .ellipsoid import DrawnEllipsoid
 from .shapes import exaggeration
 
 ELLIPSOID_COLOR = (190, 60, 220)
@@ -102,15 +101,8 @@ class AccuracyView(View):
             self.button = gui.add_button("Update ellipsoid")
             self.bind.on_click(self.button, self.update)
             self.text = gui.add_markdown("")
-        ball = meshes.ball()
-        self.frame = self.scene.add_frame("/accuracy", show_axes=False)
-        self.mesh = self.scene.add_mesh_simple(
-            "/accuracy/ellipsoid",
-            ball.vertices,
-            ball.faces,
-            color=ELLIPSOID_COLOR,
-            opacity=ELLIPSOID_OPACITY,
-        )
+        self.drawing = DrawnEllipsoid(self.scene, "/accuracy", ELLIPSOID_COLOR, ELLIPSOID_OPACITY)
+        self.frame, self.mesh = self.drawing.frame, self.drawing.mesh
         self.on("settled", lambda _: self.live.value and self.update())
         self.update()
 
@@ -141,21 +133,14 @@ class AccuracyView(View):
         if e is None or not np.all(np.isfinite(e.covariance)):
             self.ellipsoid = self.factor = None
             self.text.content = "**Singular pose**: the platform error is unbounded here."
-            self.mesh.visible = False
+            self.drawing.hide()
             return
         self.ellipsoid = e
         largest = float(e.position_axes[0])
         target = ELLIPSOID_SIZE * ps.design.inner_radius
         self.factor = exaggeration(largest, target) if largest > 0 else None
         self.text.content = describe_accuracy(e, self.factor)
-        self.mesh.visible = self.factor is not None
         if self.factor is None:
+            self.drawing.hide()
             return
-        turn = e.position_directions.copy()
-        if np.linalg.det(turn) < 0:
-            turn[:, 2] = -turn[:, 2]
-        self.frame.position = ps.pose[:3]
-        self.frame.wxyz = SO3.from_matrix(turn).wxyz
-        # A zero axis would flatten the sphere's normals: keep a sliver of it.
-        axes = np.maximum(self.factor * e.position_axes, 1e-6 * target)
-        self.mesh.scale = tuple(float(a) for a in axes)
+        self.drawing.draw(ps.pose[:3], e.position_axes, e.position_directions, self.factor, target)

@@ -209,6 +209,7 @@ class WorkspaceView(View):
 
     def _publish(self, args, result: WorkspaceResult) -> None:
         self.result = result
+        self.state.set_workspace(result.design, result.workspace)
         self._draw(result)
         self.summary.content = describe_workspace(result)
         self._show_stale()
