@@ -4,7 +4,9 @@ stiffness map (target <= 0.2 s) and the live readout of one pose.
 Run by hand: ``python benchmarks/bench_stiffness.py``.  Baselines measured in the same run:
 a per-pose Python loop over the same function, the finite-difference route (central
 differences of the batched closed-form IK, J^T diag(k) J), and for the readout one call of
-the house's single-pose ``constraint_jacobians``.
+the house's single-pose ``constraint_jacobians``.  The readout is also measured as the app
+makes it on every settled pose: from the pose state's J_x, J_q and readings, under the
+weight of the Dynamics tab's default 100 kg platform.
 """
 
 from __future__ import annotations
@@ -15,6 +17,9 @@ import numpy as np
 from common import best_of, pose_box
 from scipy.spatial.transform import Rotation
 
+from app.state.load import MassInputs
+from app.state.pose import PoseState
+from app.state.stiffness import StiffnessInputs, readout_of
 from hybridpm import Design, constraint_jacobians, inverse_kinematics
 from hybridpm.analysis.compliance import min_stiffness
 from hybridpm.analysis.elastic import ActuatorStiffness, PlatformLoad
@@ -109,6 +114,7 @@ def main() -> None:
     )
 
     pose = DESIGN.reset_pose + np.array([120.0, -80.0, 150.0, 0.1, -0.05, 0.3])
+    jacobians, readings = constraint_jacobians(DESIGN, pose), inverse_kinematics(DESIGN, pose)
     reference = median_time(lambda: constraint_jacobians(DESIGN, pose))
     print(f"reference: one constraint_jacobians call {reference * 1e6:.0f} us (median)")
     for label, load in (("unloaded", None), ("under the weight and a tool force", LOAD)):
@@ -117,6 +123,23 @@ def main() -> None:
             f"live readout, {label}: {t * 1e6:.0f} us median "
             f"({t / reference:.1f} constraint_jacobians calls; target well under 1 ms)"
         )
+        at_hand = median_time(
+            lambda load=load: stiffness_readout(
+                DESIGN, pose, ACTUATORS, load, jacobians=jacobians, readings=readings
+            )
+        )
+        print(
+            f"  from the Jacobians at hand: {at_hand * 1e6:.0f} us median "
+            f"(x{t / at_hand:.2f} faster than recomputing them)"
+        )
+    ps = PoseState.of(DESIGN, pose)
+    inputs, weight = StiffnessInputs(), PlatformLoad.weight(MassInputs().build(DESIGN))
+    app = median_time(lambda: readout_of(ps, weight, inputs))
+    print(
+        f"app readout per settled pose (pose state, {weight.total_force[2]:.0f} N weight): "
+        f"{app * 1e6:.0f} us median ({app / reference:.1f} constraint_jacobians calls; "
+        f"it runs at most every 0.1 s)"
+    )
 
 
 if __name__ == "__main__":

@@ -32,6 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hybridpm.analysis.elastic import PlatformLoad
 from hybridpm.analysis.stiffness_views import StiffnessReadout
 from hybridpm.analysis.workspace import PositionWorkspace
 from hybridpm.io.ikd import IKDData, format_ikd
@@ -128,6 +129,7 @@ class SessionState:
         self.load = MassInputs()
         self._massprops = (self.design, self.load, self.load.build(self.design))
         self.stiffness = StiffnessInputs()
+        self._platform_load: tuple | None = None
         self._readout: tuple | None = None
         self.workspace: PositionWorkspace | None = None
         self.workspace_design: Design | None = None
@@ -302,10 +304,18 @@ class SessionState:
             self._emit("stiffness")
 
     @property
+    def platform_load(self) -> PlatformLoad:
+        """The weight of the load's platform and payload (SI) for the current design."""
+        massprops = self.massprops
+        if self._platform_load is None or self._platform_load[0] is not massprops:
+            self._platform_load = (massprops, PlatformLoad.weight(massprops))
+        return self._platform_load[1]
+
+    @property
     def stiffness_readout(self) -> StiffnessReadout:
-        """The stiffness readout of the current pose under the load's weight, computed once
-        per pose, load and actuator stiffnesses (:func:`~app.state.stiffness.readout_of`)."""
-        key = (self.pose_state, self.massprops, self.stiffness)
+        """The stiffness readout of the current pose under :attr:`platform_load`, computed
+        once per pose, load and actuator stiffnesses (:func:`~app.state.stiffness.readout_of`)."""
+        key = (self.pose_state, self.platform_load, self.stiffness)
         cached = self._readout
         if cached is None or any(a is not b for a, b in zip(cached[0], key, strict=True)):
             self._readout = cached = (key, readout_of(*key))

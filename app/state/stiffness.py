@@ -2,13 +2,15 @@
 
 The readout of a pose (:func:`readout_of`) takes what the pose state already holds (J_x,
 J_q and the actuator readings) and the load of the Dynamics tab: the weight of the
-platform and payload (:meth:`hybridpm.analysis.elastic.PlatformLoad.weight`).
+platform and payload (:meth:`hybridpm.analysis.elastic.PlatformLoad.weight`), which the
+session keeps with its mass properties.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
+from functools import cached_property
 
 import numpy as np
 
@@ -19,7 +21,6 @@ from hybridpm.analysis.elastic import (
     PlatformLoad,
 )
 from hybridpm.analysis.stiffness_views import StiffnessReadout, stiffness_readout
-from hybridpm.dynamics.massprops import MassProperties
 
 from .pose import PoseState
 
@@ -41,7 +42,7 @@ class StiffnessInputs:
     motor: float = DEFAULT_MOTOR_STIFFNESS
     piston: float = DEFAULT_PISTON_STIFFNESS
 
-    @property
+    @cached_property
     def actuators(self) -> ActuatorStiffness:
         return ActuatorStiffness(motor=self.motor, piston=self.piston)
 
@@ -60,16 +61,14 @@ class StiffnessInputs:
         return replace(self, **{field: number})
 
 
-def readout_of(
-    ps: PoseState, massprops: MassProperties, inputs: StiffnessInputs
-) -> StiffnessReadout:
-    """The stiffness readout of a pose state under the weight of ``massprops``."""
+def readout_of(ps: PoseState, load: PlatformLoad, inputs: StiffnessInputs) -> StiffnessReadout:
+    """The stiffness readout of a pose state under ``load``."""
     with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
         return stiffness_readout(
             ps.design,
             ps.pose,
             inputs.actuators,
-            PlatformLoad.weight(massprops),
+            load,
             jacobians=(ps.jx, ps.jq),
             readings=ps.actuators,
         )

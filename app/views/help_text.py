@@ -41,6 +41,10 @@ own) and plot the platform position and orientation, by path tracking and by New
 **Dynamics**: mass properties and a motion give the motor torques and piston forces over
 time; the efforts that hold the platform show live under the readouts.
 
+**Stiffness**: the weakest stiffness and the deflection under the Dynamics load show under
+the efforts; the *Stiffness* tab sets the actuator stiffnesses and draws the compliance
+ellipsoid; *Stiffness map* (Workspace tab) colours the workspace's slice by stiffness.
+
 **Simulate**: in *Run*, choose a motion (a trajectory spec such as `circle:200:2`, the
 recording or the Replay file) and a controller, then *Run*: the machine's MuJoCo model tracks
 it with the load of the Dynamics tab. *Watch* plays the run back (real time or slowed): the

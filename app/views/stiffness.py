@@ -18,7 +18,6 @@ import math
 import numpy as np
 import viser
 
-from hybridpm.analysis.elastic import PlatformLoad
 from hybridpm.analysis.stiffness_views import StiffnessReadout
 from hybridpm.model.units import DEFAULT_LENGTH_UNIT, length_scale
 
@@ -133,11 +132,6 @@ def readout_text(ps: PoseState, r: StiffnessReadout, weight: float) -> str:
     return "  \n".join(lines)
 
 
-def weight_of(massprops) -> float:
-    """The size of the platform's and payload's weight (N)."""
-    return float(np.linalg.norm(PlatformLoad.weight(massprops).total_force))
-
-
 class StiffnessReadoutView(View):
     """``Stiffness``: two lines under the live efforts, on every settled pose, load change
     and actuator stiffness change."""
@@ -151,9 +145,8 @@ class StiffnessReadoutView(View):
 
     def update(self) -> None:
         state = self.state
-        self.text.content = readout_text(
-            state.pose_state, state.stiffness_readout, weight_of(state.massprops)
-        )
+        weight = float(np.linalg.norm(state.platform_load.total_force))
+        self.text.content = readout_text(state.pose_state, state.stiffness_readout, weight)
 
 
 def principal_text(r: StiffnessReadout, length: float) -> str:
