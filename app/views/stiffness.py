@@ -46,17 +46,20 @@ ZERO = 1e-9
 _PREFIXES = ((1e9, "G"), (1e6, "M"), (1e3, "k"), (1.0, ""), (1e-3, "m"), (1e-6, "µ"), (1e-9, "n"))
 
 
+def _prefix(magnitude: float) -> tuple[float, str]:
+    """The SI prefix (its factor and symbol) to show a magnitude >= 0 with."""
+    if magnitude == 0.0:
+        return 1.0, ""
+    return next(((f, p) for f, p in _PREFIXES if magnitude >= f * (1 - 1e-12)), _PREFIXES[-1])
+
+
 def si_text(value: float, unit: str, digits: int = 3) -> str:
     """``value`` (SI) with ``digits`` significant digits and an SI prefix: 1.74e8 N/m is
     "174 MN/m", 3.35e-6 m is "3.35 µm"."""
     if not math.isfinite(value):
         return "unbounded" if math.isinf(value) else "not defined"
     rounded = float(f"{value:.{digits}g}")
-    if rounded == 0.0:
-        return f"0 {unit}"
-    factor, prefix = next(
-        ((f, p) for f, p in _PREFIXES if abs(rounded) >= f * (1 - 1e-12)), _PREFIXES[-1]
-    )
+    factor, prefix = _prefix(abs(rounded))
     return f"{rounded / factor:.{digits}g} {prefix}{unit}"
 
 
@@ -66,10 +69,7 @@ def vector_text(values, unit: str) -> str:
     largest = float(np.max(np.abs(v)))
     if not math.isfinite(largest):
         return "not defined"
-    factor, prefix = next(
-        ((f, p) for f, p in _PREFIXES if largest >= f * (1 - 1e-12)),
-        _PREFIXES[-1] if largest else (1.0, ""),
-    )
+    factor, prefix = _prefix(largest)
     return "(" + ", ".join(f"{c / factor + 0.0:.3g}" for c in v) + f") {prefix}{unit}"
 
 
@@ -174,7 +174,10 @@ def principal_text(r: StiffnessReadout, length: float) -> str:
 
 def load_value(value) -> float:
     """The ellipsoid's load (N); ValueError unless a finite number > 0."""
-    f = float(value)
+    try:
+        f = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"Ellipsoid load must be a number (N), got {value!r}") from None
     if not (math.isfinite(f) and f > 0):
         raise ValueError(f"Ellipsoid load must be a finite number > 0 N, got {f:g}")
     return f
@@ -272,9 +275,12 @@ class StiffnessView(View):
         self.principal.content = (
             f"**Stiffness**: {why}" if why else principal_text(r, characteristic_length(ps))
         )
-        if not self.show_ellipsoid.value:
+        if self.show_ellipsoid.value:
+            self._draw(ps, r, why)
+        else:
             self._hide("")
-            return
+
+    def _draw(self, ps: PoseState, r: StiffnessReadout, why: str) -> None:
         c = r.compliance
         stiffness = c.translational_stiffness
         # Drawn (clipped) at a first-kind pose as long as the compliance is defined there.

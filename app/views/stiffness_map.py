@@ -117,6 +117,7 @@ class StiffnessMapView(View):
         self.job.cancel()
         self._wanted = None
         self._clear()
+        self.progress.visible = False
         self.legend.content = ""
 
     def _on_workspace(self) -> None:
@@ -151,6 +152,7 @@ class StiffnessMapView(View):
 
     def _publish(self, args, result) -> None:
         m, seconds = result
+        self._clear()
         self.map, self.source = m, args[2]
         self.progress.value = 100.0
         self.progress.animated = False
@@ -170,9 +172,6 @@ class StiffnessMapView(View):
         self.map = self.source = None
 
     def _draw(self, m: StiffnessMap, ws: PositionWorkspace) -> None:
-        if self.cloud is not None:
-            self.cloud.remove()
-        self.cloud = None
         points, values = map_nodes(m)
         if not len(values):
             return

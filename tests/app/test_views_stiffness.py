@@ -20,6 +20,7 @@ from app.views.dynamics import DynamicsView
 from app.views.stiffness import (
     CLIP,
     DEFAULT_ELLIPSOID_LOAD,
+    FAR,
     StiffnessReadoutView,
     StiffnessView,
     si_text,
@@ -192,6 +193,13 @@ def test_the_ellipsoid_is_hidden_at_a_second_kind_pose_and_clipped_near_a_first_
     assert tab.axes[0] * tab.factor == pytest.approx(CLIP * target)
     assert axes[0] * tab.factor > CLIP * target
     assert tab.factor * axes[1] <= target * (1 + 1e-9)
+    # Closer still, the weight finds no equilibrium near the pose: said, nothing drawn.
+    closer = first_kind_pose() + [0.0, 0.0, 0.0, 0.0, 0.0, 1e-3]
+    go(session, closer)
+    moved = np.linalg.norm(core_readout(closer, weight()).deflection[:3])
+    assert moved > FAR * DEFAULT.characteristic_length * MM
+    assert "no equilibrium near this pose" in session.view(StiffnessReadoutView).text.content
+    assert not tab.drawing.mesh.visible and "no equilibrium" in tab.text.content
     # At the singularity itself, unloaded, the compliance is infinite along the locked
     # motion: still drawn, clipped.
     boxes = session.view(DynamicsView).mass_handles
@@ -265,6 +273,7 @@ def test_the_map_colours_follow_the_cores_stiffness_map_on_the_workspaces_slice(
     np.testing.assert_allclose(view.map.translational, soft.translational, rtol=1e-9)
     view.toggle.value = False
     assert view.cloud is None and view.map is None and view.legend.content == ""
+    assert not view.progress.visible
 
 
 def test_a_new_workspace_cancels_the_old_map(session):
