@@ -173,7 +173,14 @@ class Springs(NamedTuple):
     second_kind: np.ndarray
 
 
-def springs_of_legs(ds, t0, R0, actuators, stewart, scale) -> Springs:
+def springs_of_legs(
+    ds: Design,
+    t0: np.ndarray,
+    R0: np.ndarray,
+    actuators: ActuatorStiffness,
+    stewart: bool,
+    scale: float,
+) -> Springs:
     """The springs at poses (t0 (n, 3), R0 (n, 3, 3)) of the SI design ``ds``, whose
     characteristic length is ``scale`` (m), from their leg geometry."""
     legs = ElasticLegs(ds, t0, R0, stewart=stewart)
@@ -188,7 +195,12 @@ def springs_of_legs(ds, t0, R0, actuators, stewart, scale) -> Springs:
 
 
 def springs_at_hand(
-    design, poses, actuators, jacobians, readings=None, length_unit=DEFAULT_LENGTH_UNIT
+    design: Design,
+    poses: np.ndarray,
+    actuators: ActuatorStiffness,
+    jacobians: tuple[np.ndarray, np.ndarray],
+    readings=None,
+    length_unit=DEFAULT_LENGTH_UNIT,
 ) -> Springs:
     """The springs at poses (N, 6) (design unit) from their J_x (N, 6, 6) and J_q (N, 6)
     (design unit) and readings (N, 6; None: the inverse kinematics): A = diag(J_q)^-1 J_x
