@@ -12,8 +12,18 @@ An ``.ikd`` file is text that a person can read and ``numpy.loadtxt`` can load::
 
 The first line names the format and its version; the next three give the construction
 parameters, then the units and the column names.  Every sample line holds 13 numbers
-separated by spaces, written in the shortest form that reads back to the same float, so
-a file round-trips exactly.  Times never decrease.
+separated by spaces (or tabs), written in the shortest form that reads back to the same
+float, so a file round-trips exactly.  Times never decrease.
+
+The text is UTF-8 (a byte-order mark at the start is allowed) with lines ending in
+``\n`` or ``\r\n``.  A number, in the sample lines and in the construction parameters, is
+a plain decimal or exponent float as Python's ``float()`` reads ASCII text: an optional
+sign, digits with an optional decimal point (or a point and digits), an optional exponent
+``e`` or ``E`` with an optional sign and digits (``2000``, ``-0.5``, ``.25``, ``1e-3``,
+``2.5E+06``), and nothing else: no underscores (``2_000``), no digits other than ASCII
+0-9, no ``nan`` or ``inf`` (values must be finite).  The construction parameters go
+through the validation of :class:`hybridpm.model.design.Design` (its documented length
+ranges).  A malformed file raises :class:`IKDError` with the line number.
 
 Two optional header lines carry more, as one-line JSON (readers that do not know them take
 them for comments):
@@ -32,6 +42,7 @@ import io
 import json
 import math
 import os
+import re
 from dataclasses import dataclass
 
 import numpy as np
@@ -45,12 +56,18 @@ from ..model.units import (
     pose_to_display,
 )
 from .designfile import design_from_dict, design_to_dict
+from .textfile import read_capped
 
 MAGIC = "# hybridpm ikd"
 VERSION = 1
 COLUMNS = "time x y z roll pitch yaw motor1 motor2 motor3 piston1 piston2 piston3".split()
 UNITS = "time s, x y z mm, roll pitch yaw deg, motors deg, pistons mm"
 _PARAMETERS = ("inner_radius", "outer_radius", "max_stroke")
+#: One number of the documented syntax (see the module docstring).
+_NUMBER = re.compile(r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
+#: A character that cannot be part of a sample body of that syntax.
+_NOT_IN_BODY = re.compile(r"[^0-9eE+\-. \t\n]")
+_FIELD_SEPARATOR = re.compile(r"[ \t]+")
 
 
 class IKDError(ValueError):
@@ -166,7 +183,9 @@ def write_ikd(
 def read_ikd(source) -> IKDData:
     """Read an ``.ikd`` file from a path, bytes, or an open text file.
 
-    Raises :class:`IKDError` with the line number and the reason for a malformed file.
+    Raises :class:`IKDError` with the line number and the reason for a malformed file,
+    ``OSError`` for a path that cannot be read and ``ValueError`` for one that is not a
+    regular file or larger than :data:`hybridpm.io.textfile.MAX_FILE_BYTES`.
     """
     if isinstance(source, bytes):
         try:
@@ -176,8 +195,7 @@ def read_ikd(source) -> IKDData:
             raise IKDError(line, "not UTF-8 text") from None
         return parse_ikd(text)
     if isinstance(source, (str, os.PathLike)):
-        with open(source, "rb") as fh:
-            return read_ikd(fh.read())
+        return read_ikd(read_capped(source))
     if isinstance(source, io.TextIOBase):
         return parse_ikd(source.read())
     raise TypeError(f"cannot read an .ikd file from {type(source).__name__}")
@@ -185,7 +203,11 @@ def read_ikd(source) -> IKDData:
 
 def parse_ikd(text: str) -> IKDData:
     """Parse the text of an ``.ikd`` file (see :func:`read_ikd`)."""
-    lines = text.splitlines()
+    # Lines end at "\n" only (a "\r" before it is dropped), so line numbers are an editor's.
+    text = text.removeprefix("\ufeff").replace("\r\n", "\n")
+    lines = text.split("\n")
+    if lines[-1] == "":
+        lines.pop()
     if not lines:
         raise IKDError(1, "the file is empty")
     first = lines[0].strip()
@@ -226,30 +248,50 @@ def parse_ikd(text: str) -> IKDData:
 
 
 def _samples(lines: list[str], body: int) -> np.ndarray:
-    """Sample rows from ``lines[body:]``: numpy's parser first, line by line for the error."""
+    """Sample rows from ``lines[body:]``: numpy's parser for a body of the documented
+    characters, else (or if numpy refuses it) line by line, which names the bad line."""
     text = "\n".join(lines[body:])
     if not text.strip():
         return np.empty((0, 13))
-    try:
-        with np.errstate(invalid="ignore"):
+    if _NOT_IN_BODY.search(text) is None:
+        try:
+            # Within these characters numpy reads exactly the documented number syntax.
             samples = np.loadtxt(io.StringIO(text), comments=None, ndmin=2)
-        if (
-            samples.shape[1] == 13
-            and np.all(np.isfinite(samples))
-            and np.all(np.diff(samples[:, 0]) >= 0)
-        ):
-            return samples
-    except ValueError:
-        pass
-    previous = None
+        except ValueError:
+            pass
+        else:
+            if (
+                samples.shape[1] == 13
+                and np.all(np.isfinite(samples))
+                and np.all(np.diff(samples[:, 0]) >= 0)
+            ):
+                return samples
+    rows: list[list[float]] = []
     for number in range(body + 1, len(lines) + 1):
-        line = lines[number - 1].strip()
+        line = lines[number - 1].strip(" \t")
         if not line:
             continue
         if line.startswith("#"):
             raise IKDError(number, "header line after the samples")
-        previous = _sample_line(number, line, previous)[0]
-    raise AssertionError("numpy rejected samples that the line parser accepts")  # pragma: no cover
+        rows.append(_sample_line(number, line, rows[-1][0] if rows else None))
+    return np.array(rows, dtype=float).reshape(-1, 13)
+
+
+def parse_number(text: str) -> float:
+    """A number of the documented syntax (see the module docstring) as a float.
+
+    Raises
+    ------
+    ValueError
+        For any other text, or a value too large to be finite (``1e999``).
+    """
+    if _NUMBER.fullmatch(text) is None:
+        spelled = text.lstrip("+-").lower() in ("nan", "inf", "infinity")
+        raise ValueError(f"{'not finite' if spelled else 'not a number'}: {text!r}")
+    value = float(text)
+    if not math.isfinite(value):
+        raise ValueError(f"not finite: {text!r}")
+    return value
 
 
 def _header_line(number: int, content: str, params: dict) -> bool:
@@ -267,11 +309,9 @@ def _header_line(number: int, content: str, params: dict) -> bool:
         if len(parts) != 2 or parts[1] != "mm":
             raise IKDError(number, f"{key} must be a number followed by 'mm'")
         try:
-            params[key] = float(parts[0])
-        except ValueError:
-            raise IKDError(number, f"{key} is not a number: {parts[0]!r}") from None
-        if not math.isfinite(params[key]):
-            raise IKDError(number, f"{key} is not finite")
+            params[key] = parse_number(parts[0])
+        except ValueError as exc:
+            raise IKDError(number, f"{key} is {exc}") from None
     elif key in _JSON_LINES:
         try:
             params[key] = (number, _JSON_LINES[key](json.loads(value)))
@@ -285,18 +325,15 @@ _JSON_LINES = {"design": design_from_dict, "tool": ToolFrame.from_dict}
 
 
 def _sample_line(number: int, line: str, previous_time: float | None) -> list[float]:
-    fields = line.split()
+    fields = _FIELD_SEPARATOR.split(line)
     if len(fields) != len(COLUMNS):
         raise IKDError(number, f"expected {len(COLUMNS)} numbers, found {len(fields)}")
     values = []
     for name, field in zip(COLUMNS, fields, strict=True):
         try:
-            v = float(field)
-        except ValueError:
-            raise IKDError(number, f"{name} is not a number: {field!r}") from None
-        if not math.isfinite(v):
-            raise IKDError(number, f"{name} is not finite: {field!r}")
-        values.append(v)
+            values.append(parse_number(field))
+        except ValueError as exc:
+            raise IKDError(number, f"{name} is {exc}") from None
     if previous_time is not None and values[0] < previous_time:
         raise IKDError(
             number, f"time {values[0]!r} is before the previous sample's {previous_time!r}"

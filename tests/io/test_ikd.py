@@ -144,3 +144,84 @@ def test_bad_design_and_tool_lines_name_the_line(line, reason):
     with pytest.raises(IKDError) as info:
         parse_ikd("\n".join(lines))
     assert info.value.line == 5 and reason in info.value.reason
+
+
+#: The characters of the documented number syntax.
+NUMBER_CHARS = "0123456789+-.eE"
+
+
+def _with_field(text: str, field: str) -> str:
+    """The valid file with the z of its first sample replaced by ``field``."""
+    lines = text.splitlines()
+    values = lines[6].split()
+    values[3] = field
+    lines[6] = " ".join(values)
+    return "\n".join(lines) + "\n"
+
+
+@pytest.mark.parametrize(
+    "field, reason",
+    [
+        ("2_000.0", "z is not a number: '2_000.0'"),
+        ("\u0662\u0660\u0660\u0660", "z is not a number"),  # Arabic-Indic digits
+        ("\uff12\uff10\uff10\uff10", "z is not a number"),  # full-width digits
+        ("0x7d0", "z is not a number"),
+        ("2000\u00a0", "z is not a number"),  # a no-break space is not a separator
+        ("inf", "z is not finite"),
+        ("NaN", "z is not finite"),
+        ("1e999", "z is not finite"),
+    ],
+)
+def test_numbers_outside_the_documented_syntax_name_the_line(field, reason):
+    with pytest.raises(IKDError) as info:
+        parse_ikd(_with_field(_valid_text(), field))
+    assert info.value.line == 7 and reason in info.value.reason
+
+
+@pytest.mark.parametrize("value", ["1_000", "\u0661\u0660\u0660\u0660", "nan", "1e400"])
+def test_header_numbers_follow_the_same_syntax(value):
+    text = _valid_text().replace("# inner_radius: 1000.0 mm", f"# inner_radius: {value} mm")
+    with pytest.raises(IKDError) as info:
+        parse_ikd(text)
+    assert info.value.line == 2 and "inner_radius is not" in info.value.reason
+
+
+def test_header_radii_go_through_the_design_ranges():
+    text = _valid_text().replace("# inner_radius: 1000.0 mm", "# inner_radius: 1e300 mm")
+    text = text.replace("# outer_radius: 1500.0 mm", "# outer_radius: 1e301 mm")
+    with pytest.raises(IKDError, match=r"inner_radius must lie within \[1e-09, 1e\+09\]"):
+        parse_ikd(text)
+
+
+def test_a_byte_order_mark_and_crlf_line_ends_are_accepted():
+    text = _valid_text()
+    expected = parse_ikd(text).samples
+    assert np.array_equal(read_ikd(b"\xef\xbb\xbf" + text.encode()).samples, expected)
+    assert np.array_equal(parse_ikd("\ufeff" + text.replace("\n", "\r\n")).samples, expected)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.text(alphabet=NUMBER_CHARS + "_a\u0663\u00a0", min_size=1, max_size=8))
+def test_a_field_is_read_exactly_when_python_reads_it_as_an_ascii_float(field):
+    # Independent route: float() on text of the documented characters, finite.
+    try:
+        expected = float(field)
+        ok = set(field) <= set(NUMBER_CHARS) and np.isfinite(expected)
+    except ValueError:
+        ok = False
+    text = _with_field(_valid_text(), field)
+    if ok:
+        assert parse_ikd(text).samples[0, 3] == expected
+    else:
+        with pytest.raises(IKDError) as info:
+            parse_ikd(text)
+        assert info.value.line == 7
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.text(max_size=60))
+def test_any_line_of_text_is_read_or_refused_with_its_line(line):
+    try:
+        parse_ikd(_valid_text() + line + "\n")
+    except IKDError as exc:
+        assert exc.line >= 1
