@@ -1,7 +1,9 @@
-"""Starting the app from the command line: URL printed, page served, Ctrl-C stops it."""
+"""Starting the app from the command line: URL printed, page served, Ctrl-C and SIGTERM stop
+it; an address it cannot listen on fails at once with one line and exit code 2."""
 
 import re
 import signal
+import socket
 import subprocess
 import sys
 import time
@@ -10,8 +12,11 @@ import urllib.request
 import pytest
 
 
-@pytest.mark.parametrize("command", [["-m", "app"], ["-m", "hybridpm.cli", "serve"]])
-def test_the_app_serves_on_loopback_and_stops_on_ctrl_c(command):
+@pytest.mark.parametrize(
+    "command, stop",
+    [(["-m", "app"], signal.SIGINT), (["-m", "hybridpm.cli", "serve"], signal.SIGTERM)],
+)
+def test_the_app_serves_on_loopback_and_stops_on_ctrl_c_or_sigterm(command, stop):
     proc = subprocess.Popen(
         [sys.executable, *command, "--port", "0"],
         stdout=subprocess.PIPE,
@@ -28,16 +33,55 @@ def test_the_app_serves_on_loopback_and_stops_on_ctrl_c(command):
         assert url, "no URL printed"
         with urllib.request.urlopen(url, timeout=30) as response:
             assert response.status == 200 and b"<html" in response.read().lower()
-        proc.send_signal(signal.SIGINT)
+        proc.send_signal(stop)
         out, _ = proc.communicate(timeout=30)
-        assert proc.returncode == 0 and "stopping" in out
+        assert proc.returncode == 0 and "stopping" in out and "Traceback" not in out
     finally:
         if proc.poll() is None:
             proc.kill()
 
 
-def test_a_bad_port_is_a_usage_error():
-    proc = subprocess.run(
-        [sys.executable, "-m", "app", "--port", "70000"], capture_output=True, text=True
-    )
-    assert proc.returncode == 2 and "port must be in 0..65535" in proc.stderr
+def _refused(args: list[str]) -> str:
+    """stderr of a start that must fail at once with exit code 2 and one line."""
+    proc = subprocess.run([sys.executable, *args], capture_output=True, text=True, timeout=30)
+    assert proc.returncode == 2, proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1 and "Traceback" not in proc.stderr
+    assert "running at" not in proc.stdout
+    return proc.stderr
+
+
+@pytest.mark.parametrize(
+    "args, needle",
+    [
+        (["-m", "app", "--port", "70000"], "port must be in 0..65535"),
+        (["-m", "hybridpm.cli", "serve", "--port", "-1"], "port must be in 0..65535"),
+        (["-m", "app", "--host", "10.255.255.1", "--port", "0"], "not an address of this machine"),
+        (["-m", "app", "--host", "no-such-host.invalid", "--port", "0"], "cannot resolve"),
+    ],
+)
+def test_an_address_it_cannot_listen_on_fails_at_once(args, needle):
+    assert needle in _refused(args)
+
+
+def test_a_taken_port_is_an_error_not_the_next_port():
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        port = taken.getsockname()[1]
+        err = _refused(["-m", "app", "--port", str(port)])
+    assert f"127.0.0.1:{port}" in err and "already in use" in err
+
+
+def test_a_port_taken_after_the_check_stops_the_server_viser_moved(monkeypatch):
+    import app.main as app_main
+
+    # The port is taken between the check and viser's bind: viser takes the next port.
+    monkeypatch.setattr(app_main, "check_address", lambda host, port: None)
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        port = taken.getsockname()[1]
+        with pytest.raises(app_main.StartError, match="already in use"):
+            app_main.start("127.0.0.1", port)
+        with socket.socket() as probe:  # nothing is left listening on the next port
+            assert probe.connect_ex(("127.0.0.1", port + 1)) != 0
