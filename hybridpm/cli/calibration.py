@@ -105,6 +105,7 @@ def _run(args) -> int:
         "variance_factor": result.variance_factor,
         "measurements": len(poses),
         "out": args.out,
+        "written": [args.out] if args.out else [],
     }
     lines = [
         f"{len(poses)} measurements, {ident.rank} of {len(rows)} parameters identifiable "

@@ -5,13 +5,14 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import re
 
 import numpy as np
 
 from ..dynamics.massprops import STANDARD_GRAVITY, MassProperties
 from ..io.designfile import read_design
 from ..io.ikd import read_ikd
-from ..model.design import Design
+from ..model.design import LENGTH_RANGE, MAX_LENGTH_RATIO, Design
 from ..model.toolframe import ToolFrame
 from ..model.units import length_scale, pose_from_display, pose_to_display
 
@@ -20,8 +21,20 @@ class UsageError(Exception):
     """Bad command-line input: reported in one line with exit code 2."""
 
 
+#: What argparse takes for a negative number rather than an option: its own integers and
+#: decimals, and exponent forms (-1e3, -2.5E-4) and -inf / -nan too, which it would take
+#: for unknown options.
+NEGATIVE_NUMBER = re.compile(r"^-(?:(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?|inf|infinity|nan)$", re.I)
+
+
 class Parser(argparse.ArgumentParser):
-    """An argument parser whose errors are one line (a :class:`UsageError`), no usage dump."""
+    """An argument parser whose errors are one line (a :class:`UsageError`), no usage dump,
+    and which reads every negative number (``--pose -1e3 0 2000 0 0 0``) as a value."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        # argparse's matcher knows no exponents; no option of ours looks like a number.
+        self._negative_number_matcher = NEGATIVE_NUMBER
 
     def error(self, message: str):
         raise UsageError(message)
@@ -30,15 +43,28 @@ class Parser(argparse.ArgumentParser):
 def add_design_arguments(parser: argparse.ArgumentParser, stroke_required: bool = False) -> None:
     """The construction options shared by the sub-commands: the radii and the stroke, or
     ``--design FILE`` (a design file, or an ``.ikd`` recording whose header gives one)."""
-    group = parser.add_argument_group("design (the radii, or --design)")
-    group.add_argument("--inner-radius", type=float, default=None, metavar="RA")
-    group.add_argument("--outer-radius", type=float, default=None, metavar="RB")
+    low, high = LENGTH_RANGE
+    group = parser.add_argument_group(
+        f"design (the radii, or --design; every length from {low:g} to {high:g}, the largest "
+        f"at most {MAX_LENGTH_RATIO:g} times the smallest)"
+    )
+    group.add_argument(
+        "--inner-radius", type=float, default=None, metavar="RA", help="base radius of motor legs"
+    )
+    group.add_argument(
+        "--outer-radius",
+        type=float,
+        default=None,
+        metavar="RB",
+        help="base radius of piston legs (> RA)",
+    )
     group.add_argument(
         "--stroke",
         type=float,
         default=None,
         metavar="S",
-        help="piston stroke" + (" (required with the radii)" if stroke_required else ""),
+        help="piston stroke"
+        + (" (required with the radii)" if stroke_required else " (default 2000)"),
     )
     group.add_argument(
         "--design",
@@ -146,11 +172,17 @@ def add_tool_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def tool_from(args: argparse.Namespace) -> ToolFrame | None:
-    """The ToolFrame of ``--tool`` / ``--pivot``, or None when neither is given."""
+def tool_from(args: argparse.Namespace, design: Design) -> ToolFrame | None:
+    """The ToolFrame of ``--tool`` / ``--pivot``, or None when neither is given; its points
+    within the design's :attr:`~hybridpm.model.design.Design.max_extent`."""
     if args.tool is None and args.pivot is None:
         return None
-    return ToolFrame.from_display(args.tool, args.pivot)
+    tool = ToolFrame.from_display(args.tool, args.pivot)
+    design.check_extent("the --tool point", tool.tcp)
+    design.check_extent("--pivot", tool.pivot)
+    return tool
+
+
 def add_mass_arguments(parser: argparse.ArgumentParser, mass_default: float | None = None) -> None:
     """The length unit and the moving masses (``--mass`` required unless it has a default)."""
     add_length_unit_argument(parser)
@@ -220,11 +252,13 @@ def fmt(values) -> str:
     return " ".join(f"{v:.6f}" for v in np.atleast_1d(values))
 
 
-def pose_from_degrees(values) -> np.ndarray:
-    """A pose (radians) from command-line values with the angles in degrees."""
+def pose_from_degrees(values, design: Design, name: str = "--pose") -> np.ndarray:
+    """A pose (radians) from command-line values with the angles in degrees; the position
+    within the design's :attr:`~hybridpm.model.design.Design.max_extent`."""
     pose = np.array(values, dtype=float)
     if not np.all(np.isfinite(pose)):
-        raise UsageError("pose values must be finite")
+        raise UsageError(f"{name} values must be finite")
+    design.check_extent(f"the position of {name}", pose[:3])
     return pose_from_display(pose)
 
 

@@ -10,8 +10,10 @@ import numpy as np
 
 from ..dynamics.actuator_limits import ActuatorLimits, check_actuators
 from ..dynamics.inverse import inverse_dynamics
+from ..io.textfile import MAX_FILE_BYTES
 from ..kinematics.inverse import reachability
 from ..kinematics.jacobian import conditioning
+from ..kinematics.trajectory import MAX_SAMPLES
 from ..kinematics.trajectory_spec import DEFAULT_SAMPLES, parse_spec
 from ..model.legs import ACTUATOR_NAMES
 from ..model.units import length_scale
@@ -44,7 +46,13 @@ DYNAMICS_HELP = (
 
 Efforts are motor torques (N m) and piston forces (N), positive towards increasing motor
 angle and piston length; speeds are rad/s and m/s.  Exit code 1 when a --max-* limit is
-exceeded, 2 on bad input."""
+exceeded, 2 on bad input.
+
+examples:
+  hybridpm dynamics --inner-radius 1000 --outer-radius 1500 --stroke 2000 --mass 100 \\
+      --trajectory circle:200:2 --max-torque 400 --json
+  hybridpm dynamics --design machine.json --stroke 2000 --mass 80 --trajectory file:run.ikd \\
+      --csv efforts.csv"""
 )
 
 #: Inverse condition number of the homogeneous Jacobian below which the output warns.
@@ -97,15 +105,17 @@ def add_trajectory_arguments(parser: argparse.ArgumentParser) -> None:
         type=int,
         default=None,
         metavar="N",
-        help=f"samples of the motion (default {DEFAULT_SAMPLES}; for file: the recorded ones)",
+        help=f"samples of the motion, 2 to {MAX_SAMPLES:,} (default {DEFAULT_SAMPLES}; for "
+        f"file: and csv: the recorded ones, of which there may be at most {MAX_SAMPLES:,}; input "
+        f"files at most {MAX_FILE_BYTES // 1_000_000} MB)",
     )
 
 
 def trajectory_from(args: argparse.Namespace, design):
     """The trajectory of ``--trajectory`` and ``--samples`` in ``--length-unit``, and
     warnings about it (see :func:`parse_trajectory`)."""
-    if args.samples is not None and args.samples < 2:
-        raise UsageError(f"--samples must be at least 2, got {args.samples}")
+    if args.samples is not None and not 2 <= args.samples <= MAX_SAMPLES:
+        raise UsageError(f"--samples must be from 2 to {MAX_SAMPLES:,}, got {args.samples}")
     return parse_trajectory(args.trajectory, design, args.samples, args.length_unit)
 
 
@@ -120,7 +130,6 @@ def parse_trajectory(spec: str, design, samples: int | None = None, length_unit:
         return parse_spec(spec, design, samples, length_unit)
     except ValueError as exc:
         raise UsageError(str(exc)) from None
-
 
 
 def _run_dynamics(args) -> int:
@@ -155,6 +164,7 @@ def _run_dynamics(args) -> int:
         "reachable": not bad.size,
         "exceedances": [e.as_dict() for e in exceeded],
         "warnings": notes,
+        "written": [],
     }
     lines = [
         f"{len(traj)} samples over {payload['duration_s']:.6g} s ({args.method})",
@@ -182,6 +192,8 @@ def _run_dynamics(args) -> int:
     lines += notes + [f"limit exceeded: {e}" for e in exceeded]
     if args.csv:
         _write_csv(args.csv, traj, result, args.length_unit)
+        payload["written"].append(args.csv)
+        lines.append(f"wrote {args.csv} ({len(traj)} samples)")
     emit(payload, args.json, "\n".join(lines))
     return 1 if exceeded else 0
 

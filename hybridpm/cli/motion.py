@@ -102,7 +102,7 @@ def register(sub) -> None:
 def _motion(args):
     """Design, trajectory, the tool, and the checked motion (times, poses, twists, setpoints)."""
     design = design_from(args)
-    tool = tool_from(args)
+    tool = tool_from(args, design)
     if tool is not None and args.trajectory.startswith("file:"):
         raise UsageError(
             "an .ikd recording carries its own tool frame: --tool does not apply to file:"
@@ -165,13 +165,14 @@ def _run_check(args) -> int:
 def _run_setpoints(args) -> int:
     check, times, notes, sp = _motion(args)
     payload, lines = _report(check, times, notes)
-    payload.update(rate_hz=args.rate, out=None)
+    payload.update(rate_hz=args.rate, out=None, written=[])
     if check.ok or args.no_check:
         write_text(
             args.out,
             format_setpoints(sp.times, sp.positions, sp.velocities if args.velocities else None),
         )
         payload["out"] = args.out
+        payload["written"].append(args.out)
         lines.append(f"wrote {args.out} ({sp.times.size} setpoints at {args.rate:g} Hz)")
     else:
         lines.append(f"nothing written to {args.out} (use --no-check to write anyway)")

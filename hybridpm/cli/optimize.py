@@ -106,9 +106,11 @@ def _run_optimize(args) -> int:
     task = load_task(args.task).with_search(args.population, args.generations, args.seed)
     if args.workers is not None and args.workers < 1:
         raise UsageError(f"--workers must be at least 1, got {args.workers}")
+    if args.out and Path(args.out).exists() and not Path(args.out).is_dir():
+        raise UsageError(f"--out {args.out} is a file, not a directory")
     result = optimize(task, workers=args.workers, scheduler=args.scheduler, progress=SearchBar())
     lines = _report(result)
-    payload = result.as_dict()
+    payload = {**result.as_dict(), "written": []}
     if args.out:
         written = write_outputs(result, Path(args.out))
         designs = len(written) - 2

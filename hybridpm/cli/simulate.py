@@ -216,6 +216,7 @@ def _run_simulate(args) -> int:
         "complete": result.complete,
         "events": [e.as_dict() for e in result.events],
         "warnings": notes,
+        "written": [],
     }
     lines = [
         f"{args.controller}: {result.duration:.6g} s simulated, {len(result)} samples "
@@ -232,7 +233,8 @@ def _run_simulate(args) -> int:
     lines += [f"{e.kind}: {e.message}" for e in result.events] + notes
     if args.csv:
         _write_csv(args.csv, result, args.length_unit)
-        lines.append(f"wrote {args.csv}")
+        payload["written"].append(args.csv)
+        lines.append(f"wrote {args.csv} ({len(result)} samples)")
     emit(payload, args.json, "\n".join(lines))
     return 1 if result.saturated or diverged else 0
 

@@ -140,7 +140,7 @@ def _singular_lines(sd, length: float) -> list[str]:
 def _run_stiffness(args) -> int:
     design = design_from(args)
     scale = length_scale(args.length_unit)
-    pose = pose_from_degrees(args.pose)
+    pose = pose_from_degrees(args.pose, design)
     for name in ("motor_stiffness", "piston_stiffness"):
         value = getattr(args, name)
         if not (math.isfinite(value) and value > 0):
@@ -152,8 +152,7 @@ def _run_stiffness(args) -> int:
     loaded = not load.is_zero
     readout = stiffness_readout(design, pose, actuators, load if loaded else None, scale)
     sd = singular_directions(design, pose, scale)
-    with np.errstate(invalid="ignore", divide="ignore"):  # a leg of zero length
-        reach = reachability(design, pose)
+    reach = reachability(design, pose)
     c = readout.compliance
     payload = {
         "stiffness": readout.stiffness,

@@ -2,13 +2,41 @@
 
 from __future__ import annotations
 
-from ..synthesis.cassom import PLATFORM_SHAPES, Structure, enumerate_structures, synthesize
+import argparse
+
+from ..synthesis.cassom import (
+    MAX_DOF,
+    MAX_ENUMERATED_PLATFORMS,
+    MAX_PLATFORMS,
+    PLATFORM_JOINTS,
+    PLATFORM_SHAPES,
+    Structure,
+    enumerate_structures,
+    synthesize,
+)
 from .common import UsageError, emit
+
+_EPILOG = f"""\
+At most {MAX_PLATFORMS} platforms in all, a DOF of at most {MAX_DOF}, and --enumerate up to
+{MAX_ENUMERATED_PLATFORMS} platforms.  Exit code 2 names every condition of eq. (3.9) that
+a specification breaks.
+
+examples:
+  hybridpm synth --lambda 6 --dof 6 --quadrilaterals 1 --hexagons 2
+  hybridpm synth --lambda 3 --dof 3 --enumerate 3 --json"""
 
 
 def register(sub) -> None:
     """Add the ``synth`` sub-command to the ``hybridpm`` parser."""
-    synth = sub.add_parser("synth", help="structural synthesis from lambda, DOF and platforms")
+    synth = sub.add_parser(
+        "synth",
+        help="structural synthesis from lambda, DOF and platforms",
+        description="Structural numbers of a parallel manipulator (thesis chapter 3, CASSoM): "
+        "connections, branches, loops and joints from the DOF of the workspace and of the "
+        "mechanism and the platforms used.",
+        epilog=_EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     synth.add_argument(
         "--lambda",
         dest="lambda_",
@@ -18,8 +46,10 @@ def register(sub) -> None:
         help="DOF of the workspace (6 spatial, 3 planar or spherical)",
     )
     synth.add_argument("--dof", type=int, required=True, metavar="W", help="DOF of the mechanism")
-    for shape in PLATFORM_SHAPES:
-        synth.add_argument(f"--{shape}", type=int, default=None, metavar="N")
+    for shape, joints in zip(PLATFORM_SHAPES, PLATFORM_JOINTS, strict=True):
+        synth.add_argument(
+            f"--{shape}", type=int, default=None, metavar="N", help=f"platforms of {joints} joints"
+        )
     synth.add_argument(
         "--enumerate",
         type=int,
@@ -27,7 +57,7 @@ def register(sub) -> None:
         metavar="MAX_PLATFORMS",
         help="list every valid platform combination of up to MAX_PLATFORMS",
     )
-    synth.add_argument("--json", action="store_true")
+    synth.add_argument("--json", action="store_true", help="print JSON")
     synth.set_defaults(run=_run_synth)
 
 

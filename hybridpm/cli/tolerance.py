@@ -72,7 +72,7 @@ _TOLERANCES = (
 
 def _run(args) -> int:
     design = design_from(args)
-    tool = tool_from(args)
+    tool = tool_from(args, design)
     axes = args.axis > 0
     params = GeometryParameters(design, axes)
     tol = tolerance_vector(

@@ -19,14 +19,39 @@ import numpy as np
 
 from ..analysis.accuracy import DEFAULT_PISTON_SIGMA
 from ..analysis.orientation import yaw_range
-from ..analysis.study import STUDY_COLUMNS, design_study
-from ..analysis.workspace import constant_orientation_workspace
-from .common import add_design_arguments, add_engine_arguments, design_from, emit
+from ..analysis.study import MAX_STUDY_DESIGNS, STUDY_COLUMNS, design_study
+from ..analysis.workspace import MAX_RESOLUTION, constant_orientation_workspace
+from .common import UsageError, add_design_arguments, add_engine_arguments, design_from, emit
+
+_WORKSPACE_EPILOG = f"""\
+The grid has RESOLUTION^3 nodes (4 to {MAX_RESOLUTION}; 256 takes about a minute); the volume
+is in the design unit cubed, its error estimate on the safe side.
+
+examples:
+  hybridpm workspace --inner-radius 1000 --outer-radius 1500 --stroke 2000
+  hybridpm workspace --design machine.json --orientation 10 0 0 --resolution 96 --json"""
+
+_STUDY_EPILOG = f"""\
+Every pair of radii with outer > inner is one design (at most {MAX_STUDY_DESIGNS:,} pairs);
+the study writes DIR/design_study.csv and the plots DIR/workspace.png, DIR/rotation.png
+and DIR/accuracy.png, and says where.
+
+example:
+  hybridpm design-study --inner-radii 600 1000 1400 --outer-radii 1200 1600 2000 \\
+      --resolution 16 --workers 2 --out study"""
 
 
 def register(sub) -> None:
     """Add the ``workspace`` and ``design-study`` sub-commands."""
-    ws = sub.add_parser("workspace", help="constant-orientation workspace and yaw range")
+    raw = argparse.RawDescriptionHelpFormatter
+    ws = sub.add_parser(
+        "workspace",
+        help="constant-orientation workspace and yaw range",
+        description="Volume, error estimate and bounds of the constant-orientation workspace, "
+        "and the yaw range at the reset height.",
+        epilog=_WORKSPACE_EPILOG,
+        formatter_class=raw,
+    )
     add_design_arguments(ws)
     ws.add_argument(
         "--orientation",
@@ -36,16 +61,35 @@ def register(sub) -> None:
         metavar=("ROLL", "PITCH", "YAW"),
         help="platform orientation in degrees (default 0 0 0)",
     )
-    ws.add_argument("--resolution", type=int, default=64, metavar="N", help="grid nodes per axis")
+    ws.add_argument(
+        "--resolution",
+        type=int,
+        default=64,
+        metavar="N",
+        help=f"grid nodes per axis, 4 to {MAX_RESOLUTION} (default 64)",
+    )
     _add_limit_arguments(ws)
-    ws.add_argument("--json", action="store_true")
+    ws.add_argument("--json", action="store_true", help="print JSON")
     ws.set_defaults(run=_run_workspace)
 
-    st = sub.add_parser("design-study", help="workspace and accuracy over a grid of radii")
+    st = sub.add_parser(
+        "design-study",
+        help="workspace and accuracy over a grid of radii",
+        description="Workspace, rotation capability, accuracy and stiffness of every design "
+        "over a grid of radii (on a local or external dask cluster), as CSV and plots.",
+        epilog=_STUDY_EPILOG,
+        formatter_class=raw,
+    )
     st.add_argument("--inner-radii", type=float, nargs="+", required=True, metavar="RA")
     st.add_argument("--outer-radii", type=float, nargs="+", required=True, metavar="RB")
     st.add_argument("--stroke", type=float, default=2000.0, metavar="S")
-    st.add_argument("--resolution", type=int, default=24, metavar="N", help="grid nodes per axis")
+    st.add_argument(
+        "--resolution",
+        type=int,
+        default=24,
+        metavar="N",
+        help=f"grid nodes per axis, 4 to {MAX_RESOLUTION} (default 24)",
+    )
     st.add_argument(
         "--motor-sigma", type=float, default=0.01, metavar="DEG", help="motor error, degrees"
     )
@@ -54,7 +98,12 @@ def register(sub) -> None:
     )
     _add_limit_arguments(st)
     add_engine_arguments(st)
-    st.add_argument("--out", default="design-study", metavar="DIR", help="output directory")
+    st.add_argument(
+        "--out",
+        default="design-study",
+        metavar="DIR",
+        help="output directory (default design-study)",
+    )
     st.set_defaults(run=_run_design_study)
 
 
@@ -121,6 +170,11 @@ class TextProgress:
 
 
 def _run_design_study(args) -> int:
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"--out {out} is a file, not a directory")
+    # Made before the study runs, so a bad --out fails at once, not after the work.
+    _written_to(out, lambda: out.mkdir(parents=True, exist_ok=True))
     rows = design_study(
         args.inner_radii,
         args.outer_radii,
@@ -134,13 +188,19 @@ def _run_design_study(args) -> int:
         scheduler=args.scheduler,
         progress=TextProgress("design study"),
     )
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
     csv_path = out / "design_study.csv"
-    write_study_csv(rows, csv_path)
-    pngs = plot_design_study(rows, out)
+    _written_to(out, lambda: write_study_csv(rows, csv_path))
+    pngs = _written_to(out, lambda: plot_design_study(rows, out))
     print(f"wrote {csv_path} ({len(rows)} designs) and " + ", ".join(str(p) for p in pngs))
     return 0
+
+
+def _written_to(out: Path, write):
+    """``write()``, with a failure to write in ``out`` as one usage-error line."""
+    try:
+        return write()
+    except OSError as exc:
+        raise UsageError(f"cannot write to {out}: {exc.strerror or exc}") from None
 
 
 def write_study_csv(rows: list[dict], path: Path) -> None:

@@ -157,7 +157,7 @@ def test_bad_specs_give_one_line_and_exit_2(capsys, spec, message):
         (["--mass", "-1", "--trajectory", "rest:1"], "mass must be finite and >= 0"),
         (
             ["--mass", "1", "--samples", "1", "--trajectory", "rest:1"],
-            "--samples must be at least 2",
+            "--samples must be from 2 to 100,000",
         ),
         (["--mass", "1", "--max-force", "0", "--trajectory", "rest:1"], "force must be positive"),
         (["--trajectory", "rest:1"], "--mass"),

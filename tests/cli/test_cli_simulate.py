@@ -118,7 +118,7 @@ def test_a_recorded_file_can_be_simulated(capsys, tmp_path):
         (["--trajectory", "spiral:1:2"], "unknown kind 'spiral'"),
         (["--trajectory", "quintic:0,0,3200,0,0,0:1"], "leaves the design's limits"),
         (["--trajectory", "rest:1", "--kp", "1", "2"], "--kp takes one value or six"),
-        (["--trajectory", "rest:1", "--samples", "1"], "--samples must be at least 2"),
+        (["--trajectory", "rest:1", "--samples", "1"], "--samples must be from 2 to 100,000"),
         (["--trajectory", "rest:1", "--mass", "0"], "need a positive mass"),
         (["--trajectory", "rest:1", "--rate", "-5"], "rate must be positive"),
         (["--trajectory", "rest:1", "--controller", "lqr"], "invalid choice: 'lqr'"),
