@@ -88,11 +88,22 @@ class ErrorEllipsoid:
     orientation_worst: np.ndarray
 
 
-def _sigma(name: str, value: float) -> float:
-    s = float(value)
-    if not (math.isfinite(s) and s >= 0.0):
-        raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
-    return s
+def actuator_sigmas(
+    design: Design, motor_sigma: float, piston_sigma: float, *, stewart: bool = False
+) -> tuple[float, float]:
+    """The checked actuator errors of :func:`error_ellipsoid`: a motor sigma from 0 to pi
+    (radians; not used, so not checked, for the Stewart counterpart), a piston sigma from 0
+    to the outer platform radius; ValueError naming the one at fault otherwise."""
+    checks = [
+        ("piston_sigma", piston_sigma, design.characteristic_length, "the outer platform radius")
+    ]
+    if not stewart:
+        checks.insert(0, ("motor_sigma", motor_sigma, math.pi, "pi"))
+    for name, value, high, what in checks:
+        s = float(value)
+        if not (math.isfinite(s) and 0.0 <= s <= high):
+            raise ValueError(f"{name} must be a number from 0 to {what} ({high:g}), got {value!r}")
+    return (0.0 if stewart else float(motor_sigma)), float(piston_sigma)
 
 
 _CORNERS = np.array(list(itertools.product((-1.0, 1.0), repeat=6))).T  # (6, 64)
@@ -111,9 +122,9 @@ def error_ellipsoid(
     Parameters
     ----------
     motor_sigma : float
-        Standard deviation of each motor angle (radians).
+        Standard deviation of each motor angle (radians), 0 to pi.
     piston_sigma : float
-        Standard deviation of each piston length (length).
+        Standard deviation of each piston length (length), 0 to the outer platform radius.
     stewart : bool
         For the Stewart counterpart: six pistons, all with ``piston_sigma``
         (``motor_sigma`` is not used).
@@ -122,7 +133,7 @@ def error_ellipsoid(
     (:func:`hybridpm.jacobian.forward_jacobian`), so its covariance is J S J^T with
     S = diag(sigma^2).  Raises ``numpy.linalg.LinAlgError`` at a singular pose.
     """
-    ms, ps = _sigma("motor_sigma", motor_sigma), _sigma("piston_sigma", piston_sigma)
+    ms, ps = actuator_sigmas(design, motor_sigma, piston_sigma, stewart=stewart)
     arr, single = as_batch(poses, 6)
     if stewart:
         J = stewart_forward_jacobian(design, arr)

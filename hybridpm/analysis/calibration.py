@@ -28,7 +28,7 @@ from scipy.optimize import least_squares
 
 from ..kinematics.forward import forward_kinematics
 from ..kinematics.jacobian import conditioning, inverse_jacobian
-from ..model.design import Design
+from ..model.design import LENGTH_RANGE, Design
 from ..model.pose import as_batch, rotation_angle, wrap_reading
 from ..parallel import serial_blas
 from .limits import check_limits
@@ -47,7 +47,8 @@ class NoiseModel:
     """Standard deviations of the measurements (design unit and radians).
 
     ``position`` and ``orientation`` of each measured pose (per coordinate, the rotation as
-    a small rotation vector), ``motor`` and ``piston`` of each reading.
+    a small rotation vector), ``motor`` and ``piston`` of each reading.  Angles are at most
+    pi, lengths at most the largest design length (``LENGTH_RANGE``).
     """
 
     position: float = 0.01
@@ -56,10 +57,17 @@ class NoiseModel:
     piston: float = 0.001
 
     def __post_init__(self) -> None:
-        for name in ("position", "orientation", "motor", "piston"):
+        for name, high in (
+            ("position", LENGTH_RANGE[1]),
+            ("orientation", math.pi),
+            ("motor", math.pi),
+            ("piston", LENGTH_RANGE[1]),
+        ):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
                 raise ValueError(f"noise {name} must be a finite number >= 0, got {value!r}")
+            if value > high:
+                raise ValueError(f"noise {name} must be at most {high:g}, got {value:g}")
         if self.position == self.orientation == 0 and (self.motor == 0 or self.piston == 0):
             raise ValueError("noise: give the pose noise or both reading noises (not all zero)")
 

@@ -32,8 +32,15 @@ def position_arg(design: Design, position) -> np.ndarray:
     return pos
 
 
-def count_arg(name: str, value, minimum: int) -> int:
-    """An integer >= ``minimum`` (not a bool); ValueError naming ``name`` otherwise."""
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
-        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
+def count_arg(name: str, value, minimum: int, maximum: int | None = None) -> int:
+    """An integer in [``minimum``, ``maximum``] (not a bool); ValueError naming ``name``
+    otherwise."""
+    if (
+        isinstance(value, bool)
+        or not isinstance(value, (int, np.integer))
+        or value < minimum
+        or (maximum is not None and value > maximum)
+    ):
+        bound = f">= {minimum}" if maximum is None else f"from {minimum} to {maximum:,}"
+        raise ValueError(f"{name} must be an integer {bound}, got {value!r}")
     return int(value)

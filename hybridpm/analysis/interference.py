@@ -145,7 +145,9 @@ def leg_clearances(design: Design, poses) -> np.ndarray:
         sl = slice(start, start + CHUNK)
         d = leg_components(design, R[sl], arr[sl, :3])
         len2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
-        out[sl] = np.sqrt(np.concatenate(list(pair_gaps(design, d, len2)))).T
+        # The expanded square can round below 0 for touching legs.
+        gap2 = np.concatenate(list(pair_gaps(design, d, len2)))
+        out[sl] = np.sqrt(np.maximum(gap2, 0.0)).T
     return out[0] if single else out
 
 

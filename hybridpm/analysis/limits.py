@@ -47,11 +47,14 @@ def stewart_counterpart(design: Design) -> Design:
 
 
 def leg_radius_arg(design: Design, leg_radius: float | None) -> float:
+    """The leg radius to use: the default for None, else a number from 0 to
+    :attr:`Design.max_extent`; ValueError naming ``leg_radius`` otherwise."""
     if leg_radius is None:
         return default_leg_radius(design)
     radius = float(leg_radius)
     if not (math.isfinite(radius) and radius >= 0.0):
         raise ValueError(f"leg_radius must be a finite number >= 0, got {leg_radius!r}")
+    design.check_extent("leg_radius", radius)
     return radius
 
 

@@ -13,13 +13,22 @@ import numpy as np
 from ..engine import Engine
 from ..model.design import Design
 from ..model.units import DEFAULT_LENGTH_UNIT
-from .accuracy import DEFAULT_MOTOR_SIGMA, DEFAULT_PISTON_SIGMA, dexterity, error_ellipsoid
+from .accuracy import (
+    DEFAULT_MOTOR_SIGMA,
+    DEFAULT_PISTON_SIGMA,
+    actuator_sigmas,
+    dexterity,
+    error_ellipsoid,
+)
 from .compliance import min_stiffness
 from .elastic import DEFAULT_MOTOR_STIFFNESS, DEFAULT_PISTON_STIFFNESS
 from .inputs import Progress, count_arg
+from .limits import leg_radius_arg
 from .orientation import orientation_workspace
-from .workspace import constant_orientation_workspace
+from .workspace import MAX_RESOLUTION, constant_orientation_workspace
 
+#: Most designs (pairs of radii) of one design study.
+MAX_STUDY_DESIGNS = 10_000
 #: Roll angle (radians) of the second, tilted workspace of a design study.
 STUDY_ROLL = math.radians(15.0)
 #: Columns of a design-study row, in order.
@@ -144,7 +153,10 @@ def design_study(
     Parameters
     ----------
     inner_radii, outer_radii : sequences of float
-        Radii to combine; pairs with outer <= inner are skipped.
+        Radii to combine; pairs with outer <= inner are skipped; at most
+        ``MAX_STUDY_DESIGNS`` pairs.
+    resolution : int
+        Grid nodes per axis of the workspaces, 4 to ``MAX_RESOLUTION``.
     workers : int, optional
         Worker processes of a local cluster (default: the CPU count); 1 runs in this
         process.  Workers are spawned, so a script that calls this must keep its top-level
@@ -162,9 +174,18 @@ def design_study(
     """
     inner = [float(r) for r in inner_radii]
     outer = [float(r) for r in outer_radii]
+    if len(inner) * len(outer) > MAX_STUDY_DESIGNS:
+        raise ValueError(
+            f"a design study combines at most {MAX_STUDY_DESIGNS:,} pairs of radii, got "
+            f"{len(inner)} x {len(outer)}"
+        )
+    count_arg("resolution", resolution, 4, MAX_RESOLUTION)
     designs = [Design(a, b, stroke) for a in inner for b in outer if b > a]
     if not designs:
         raise ValueError("no pair of radii with outer_radius > inner_radius")
+    for design in designs:  # before any worker starts
+        actuator_sigmas(design, motor_sigma, piston_sigma, stewart=stewart)
+        leg_radius_arg(design, leg_radius)
     kwargs = {
         "resolution": resolution,
         "motor_sigma": motor_sigma,

@@ -48,6 +48,8 @@ DISTRIBUTIONS = ("normal", "uniform")
 #: Largest sample count and task size of one study (clean errors instead of MemoryError).
 MAX_SAMPLES = 1_000_000
 MAX_POSES = 100_000
+#: Largest angle tolerance (radians); length tolerances are at most the platform radius.
+MAX_ANGLE_TOLERANCE = math.pi / 4
 #: Percentile reported besides the worst case.
 PERCENTILE = 95.0
 # Poses per chunk: the chunk's errors (6 x poses x samples doubles) stay near 40 MB.
@@ -68,7 +70,8 @@ def tolerance_vector(
 
     ``base``, ``platform`` (length, per coordinate), ``motor_offset``, ``axis`` (radians),
     ``piston_offset`` (length).  Motor legs' axial base coordinates get the base tolerance
-    too (they change no reading, so they add no error).
+    too (they change no reading, so they add no error).  Lengths are at most the outer
+    platform radius, angles at most ``MAX_ANGLE_TOLERANCE`` (pi/4); ValueError otherwise.
     """
     kinds = {
         ".base.": base,
@@ -88,6 +91,20 @@ def tolerance_vector(
         out[params.names.index(name)] = value
     if not np.all(np.isfinite(out) & (out >= 0)):
         raise ValueError("tolerances must be finite numbers >= 0")
+    # A machine built within tolerances as large as itself is no longer the design.
+    length = params.reference.characteristic_length
+    limit = np.where(params.is_angle, MAX_ANGLE_TOLERANCE, length)
+    over = np.flatnonzero(out > limit)
+    if over.size:
+        j = over[0]
+        what = (
+            f"{MAX_ANGLE_TOLERANCE:g} rad"
+            if params.is_angle[j]
+            else f"{length:g}, the outer platform radius"
+        )
+        raise ValueError(
+            f"the tolerance of {params.names[j]} must be at most {what}, got {out[j]:g}"
+        )
     return out
 
 

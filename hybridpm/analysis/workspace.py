@@ -23,6 +23,8 @@ from .inputs import Progress, count_arg, orientation_arg
 from .limits import stewart_counterpart
 from .reachable import reachable_grid, reachable_positions
 
+#: Largest grid resolution (nodes per axis) of a workspace.
+MAX_RESOLUTION = 256
 #: Bisection steps on each boundary bracket (a cell refined to 2**-12 of its size).
 BISECTION_STEPS = 12
 
@@ -134,7 +136,8 @@ def constant_orientation_workspace(
     orientation : array (3,)
         (roll, pitch, yaw), radians.
     resolution : int
-        Grid nodes per axis (resolution**3 in all), at least 4.
+        Grid nodes per axis (resolution**3 in all), 4 to ``MAX_RESOLUTION`` (256: about
+        17 million nodes, a minute and 350 MB on one core).
     leg_radius : float, optional
         Leg cylinder radius for the interference check (see :mod:`hybridpm.limits`).
     stewart : bool
@@ -147,7 +150,7 @@ def constant_orientation_workspace(
     PositionWorkspace
     """
     rpy = orientation_arg(orientation)
-    n = count_arg("resolution", resolution, 4)
+    n = count_arg("resolution", resolution, 4, MAX_RESOLUTION)
     box = search_box(design, rpy, stewart=stewart)
 
     def check(points: np.ndarray) -> np.ndarray:

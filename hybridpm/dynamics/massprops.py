@@ -7,6 +7,9 @@ with kinetic energy m V^2 / 2, V the piston speed).  The legs are taken as count
 and their inertia neglected.  Beyond the thesis, every leg may carry two axisymmetric bodies:
 a cylinder fixed to its U-joint and a rod fixed to its spherical joint (they rotate with the
 leg; the rod also slides along it).  Both are massless by default.
+
+Every number given (masses, distances, motor inertias, gravity components) is at most
+``MAX_MAGNITUDE`` (1e12 in SI units) in size, so that efforts stay finite.
 """
 
 from __future__ import annotations
@@ -18,6 +21,8 @@ import numpy as np
 
 from ..model.units import DEFAULT_LENGTH_UNIT, length_scale
 
+#: Largest size of a mass, distance, motor inertia or gravity component given (SI).
+MAX_MAGNITUDE = 1e12
 #: Standard gravity pointing down the base z axis (m/s^2).
 STANDARD_GRAVITY = (0.0, 0.0, -9.81)
 
@@ -50,7 +55,8 @@ class RigidBody:
             inertia = np.diag(inertia)
         if inertia.shape != (3, 3) or not np.all(np.isfinite(inertia)):
             raise ValueError(
-                f"inertia must be 3 finite moments or a finite 3x3 tensor, got {self.inertia!r}"
+                "inertia must be 3 finite moments or a finite 3x3 tensor, got "
+                + repr(np.asarray(self.inertia).tolist())
             )
         scale = max(float(np.max(np.abs(inertia))), 1e-300)
         if np.max(np.abs(inertia - inertia.T)) > 1e-9 * scale:
@@ -191,6 +197,7 @@ class MassProperties:
                 raise ValueError(
                     f"{name} must be three finite numbers >= 0, got {getattr(self, name)!r}"
                 )
+            _bounded(name, values)
             object.__setattr__(self, name, values)
         object.__setattr__(self, "gravity", _vector("gravity", self.gravity))
 
@@ -247,11 +254,18 @@ class MassProperties:
         return np.concatenate([self.motor_inertia, self.rod_mass])
 
 
+def _bounded(name: str, values) -> None:
+    size = float(np.max(np.abs(values), initial=0.0))
+    if size > MAX_MAGNITUDE:
+        raise ValueError(f"{name} must be at most {MAX_MAGNITUDE:g} (SI units), got {size:g}")
+
+
 def _nonnegative(name: str, value) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float, np.number)):
         raise ValueError(f"{name} must be a number, got {value!r}")
     if not math.isfinite(value) or value < 0:
         raise ValueError(f"{name} must be finite and >= 0, got {value!r}")
+    _bounded(name, value)
     return float(value)
 
 
@@ -266,4 +280,5 @@ def _vector(name: str, value) -> np.ndarray:
     arr = np.array(value, dtype=float)
     if arr.shape != (3,) or not np.all(np.isfinite(arr)):
         raise ValueError(f"{name} must be 3 finite numbers, got {value!r}")
+    _bounded(name, arr)
     return arr

@@ -48,7 +48,7 @@ from ..model.design import Design
 from ..model.units import DEFAULT_LENGTH_UNIT, length_scale
 from .inverse import inverse_dynamics
 from .lagrange import mass_matrix
-from .massprops import MassProperties
+from .massprops import MAX_MAGNITUDE, MassProperties
 from .mjcf import DEFAULT_TIMESTEP, MjcfModel, build_model, model_massprops
 from .simresult import NEAR_SINGULAR, Recorder, SimulationResult
 
@@ -83,7 +83,8 @@ class Simulation:
     controller : str
         One of :data:`CONTROLLERS`.
     kp, kd : float or array (6,)
-        Gains (1/s^2, 1/s), scaled by the inertia factors (see the module docstring).
+        Gains (1/s^2, 1/s), scaled by the inertia factors (see the module docstring); at
+        most ``MAX_MAGNITUDE`` (1e12), like the noise.
     max_torque, max_force : float or array (3,)
         Effort limits (N m, N); inf for none.
     position_noise, rate_noise : float or array (6,)
@@ -356,8 +357,11 @@ def _nonnegative(name: str, value) -> np.ndarray:
         arr = np.broadcast_to(np.asarray(value, dtype=float), (6,)).copy()
     except (TypeError, ValueError):
         raise ValueError(f"{name} must be one number or six, got {value!r}") from None
-    if not np.all(np.isfinite(arr)) or np.any(arr < 0):
-        raise ValueError(f"{name} must be finite and >= 0, got {value!r}")
+    if not np.all(np.isfinite(arr)) or np.any(arr < 0) or np.any(arr > MAX_MAGNITUDE):
+        raise ValueError(
+            f"{name} must be finite, >= 0 and at most {MAX_MAGNITUDE:g}, got "
+            + repr(np.asarray(value, dtype=float).tolist())
+        )
     return arr
 
 

@@ -79,6 +79,7 @@ def _validate_actuators(design: Design, actuators) -> tuple[np.ndarray, bool]:
         raise ValueError("actuators must be finite")
     if (act[:, 3:] <= 0).any():
         raise ValueError("piston lengths must be positive")
+    design.check_extent("piston lengths", act[:, 3:])
     return act, single
 
 
@@ -96,7 +97,8 @@ def forward_kinematics(
     ----------
     design : Design
     actuators : array (6,) or (N, 6)
-        Motors 1..3 (radians) and pistons 1..3 (length).
+        Motors 1..3 (radians) and pistons 1..3 (length, positive and at most
+        :attr:`Design.max_extent`; ValueError otherwise).
     guess : array (6,) or (N, 6), optional
         Start poses; default :func:`home_guess`.
     all_modes : bool
@@ -106,6 +108,8 @@ def forward_kinematics(
     Returns
     -------
     FKResult
+        A degenerate start (a piston leg of zero length, which has no direction) is
+        "not converged".
     """
     act, single = _validate_actuators(design, actuators)
     if guess is None:
@@ -150,7 +154,8 @@ def _newton(design: Design, act: np.ndarray, start: np.ndarray, max_iterations: 
         res = np.max(np.abs(f), axis=1)
         residual[active] = res
         jx = _jx_rows(state, _directions(state, normals[active]))
-        done = ~(res > tol)
+        # A piston leg of zero length (a degenerate start) gives no Newton step: given up.
+        done = ~(res > tol) | ~np.isfinite(jx).all(axis=(1, 2))
         if done.any():
             idx = active[done]
             jx_final[idx] = jx[done]
@@ -231,6 +236,7 @@ def _newton_one(
         r20, r21, r22 = -sp, cp * sr, cp * cr
         # Rows of J_x: the direction d and the moment arm x d of every leg.
         dirs, moments, f, lvec = [], [], [], []
+        degenerate = False
         for k, ((px, py, pz), b) in enumerate(legs):
             ax = r00 * px + r01 * py + r02 * pz
             ay = r10 * px + r11 * py + r12 * pz
@@ -241,13 +247,15 @@ def _newton_one(
                 f.append(lx * d[0] + ly * d[1] + lz * d[2])
             else:
                 dist = math.sqrt(lx * lx + ly * ly + lz * lz)
-                d = (lx / dist, ly / dist, lz / dist)
                 f.append(dist - pistons[k - 3])
+                # A piston leg of zero length has no direction (a degenerate start).
+                degenerate |= dist == 0.0
+                d = (lx / dist, ly / dist, lz / dist) if dist > 0.0 else (0.0, 0.0, 0.0)
             lvec.append((lx, ly, lz))
             dirs.append(d)
             moments.append((ay * d[2] - az * d[1], az * d[0] - ax * d[2], ax * d[1] - ay * d[0]))
         residual = max(map(abs, f))
-        if not residual > tol or it == max_iterations:
+        if not residual > tol or it == max_iterations or degenerate:
             break
         # Columns of the Euler angles: omega = E rates with E = [Rz Ry x, Rz y, z].
         jac = np.array(

@@ -17,6 +17,7 @@ import numpy as np
 from ..model.design import Design
 from ..model.legs import ACTUATOR_NAMES, MOTOR_LEGS, PISTON_LEGS
 from ..model.pose import as_batch, platform_anchors, rotation_matrix, wrap_reading
+from ..model.units import flagged_to_display
 from ..parallel import for_chunks
 
 # Chunk size that keeps the temporaries of a large batch in cache.
@@ -54,12 +55,12 @@ def _ik_chunk(design: Design, poses: np.ndarray, out: np.ndarray) -> None:
     spsr = sp * sr
     # The rotation's entries in the order of the features; the third column only for
     # platform anchors off the plane z' = 0.
-    r00, r01, r10, r11, r20, r21 = cy * cp, cy * spsr - sy * cr, sy * cp, sy * spsr + cy * cr, -sp, cp * sr
+    r00, r01, r10, r11, r20, r21 = cy * cp, cy * spsr - sy * cr, sy * cp, sy * spsr + cy * cr, -sp, cp * sr  # fmt: skip
     if flat:
         basis[3:9] = (r00, r01, r10, r11, r20, r21)
     else:
         spcr = sp * cr
-        basis[3:12] = (r00, r01, cy * spcr + sy * sr, r10, r11, sy * spcr - cy * sr, r20, r21, cp * cr)
+        basis[3:12] = (r00, r01, cy * spcr + sy * sr, r10, r11, sy * spcr - cy * sr, r20, r21, cp * cr)  # fmt: skip
     basis[-1] = 1.0
     legs = data.ik_weights @ basis
     out[:, :3] = np.arctan2(legs[1:6:2], legs[0:6:2]).T
@@ -134,30 +135,79 @@ class Reachability:
                 bad[_legs_of(name)] = True
         return bad
 
-    def reasons(self, index: int = 0) -> list[str]:
-        """Readable reasons why pose ``index`` is unreachable (empty when it is reachable).
-
-        Each names the limit, the value (degrees or length) and the bound it broke.
-        """
+    def limits(self, index: int = 0) -> list[LimitViolation]:
+        """The limits pose ``index`` violates, with the value and the allowed range (empty
+        when it is reachable), in the order of :data:`LIMIT_NAMES` after ``"Pose"``."""
         out = []
         for name, mask in self.violations.items():
             if not mask[index]:
                 continue
             if name == "Pose":
-                out.append("Pose: not finite")
+                out.append(LimitViolation(name, math.nan, -math.inf, math.inf, False))
                 continue
             col = LIMIT_NAMES.index(name)
             lo, hi = self._bounds[:, col]
-            v = self._values[index, col]
-            show = math.degrees if _IS_ANGLE[col] else float
-            unit = " deg" if _IS_ANGLE[col] else ""
-            bound = (
-                f"below the minimum {show(lo):.2f}"
-                if v < lo
-                else f"above the maximum {show(hi):.2f}"
+            value = self._values[index, col]
+            out.append(
+                LimitViolation(name, float(value), float(lo), float(hi), bool(_IS_ANGLE[col]))
             )
-            out.append(f"{name}: {show(v):.2f}{unit} is {bound}{unit}")
         return out
+
+    def reasons(self, index: int = 0) -> list[str]:
+        """Readable reasons why pose ``index`` is unreachable (empty when it is reachable).
+
+        Each names the limit, the value (degrees or length) and the bound it broke.
+        """
+        return [v.reason() for v in self.limits(index)]
+
+
+@dataclass(frozen=True)
+class LimitViolation:
+    """One violated limit of one pose (see :meth:`Reachability.limits`).
+
+    Attributes
+    ----------
+    name : str
+        The limit, one of :data:`LIMIT_NAMES`, or ``"Pose"`` for a pose that is not finite
+        (its value NaN, its range unbounded).
+    value, low, high : float
+        The value and its allowed range [low, high], radians for an angle, else lengths.
+    angle : bool
+        Whether the value is an angle.
+    """
+
+    name: str
+    value: float
+    low: float
+    high: float
+    angle: bool
+
+    def display(self) -> tuple[float, float, float]:
+        """(value, low, high) as shown: degrees for an angle, the design unit for a length."""
+        shown = flagged_to_display([self.value, self.low, self.high], [self.angle] * 3)
+        return tuple(float(v) for v in shown)
+
+    def as_dict(self) -> dict:
+        """``{"name", "value", "allowed": [min, max]}`` in display units (for JSON), to 12
+        significant digits (so 15 degrees shows as 15.0, not 14.999999999999998)."""
+        value, low, high = (float(f"{v:.12g}") for v in self.display())
+        return {"name": self.name, "value": value, "allowed": [low, high]}
+
+    def reason(self) -> str:
+        """The limit, the value and the bound it broke, e.g. ``"Piston 1: 3500.00 is above
+        the maximum 3000.00"``."""
+        if self.name == "Pose":
+            return "Pose: not finite"
+        if math.isnan(self.value):
+            return f"{self.name}: undefined (the leg has zero length)"
+        value, low, high = self.display()
+        unit = " deg" if self.angle else ""
+        bound = (
+            f"below the minimum {low:.2f}"
+            if self.value < self.low
+            else f"above the maximum {high:.2f}"
+        )
+        return f"{self.name}: {value:.2f}{unit} is {bound}{unit}"
 
 
 def _legs_of(name: str) -> list[int]:
@@ -191,7 +241,11 @@ def reachability(design: Design, poses) -> Reachability:
     )
     joints = _joints(design, d)
     # The closed-form IK reads a13 on the motor legs and a35 on the piston legs.
-    cone = np.arccos(np.clip(np.sum(d * R[:, None, :, 2], axis=-1) / joints[..., 2], -1.0, 1.0))
+    along = np.sum(d * R[:, None, :, 2], axis=-1)
+    length = joints[..., 2]
+    # A leg of zero length has no direction: its cone angle is NaN, a violated limit.
+    cos_cone = np.divide(along, length, out=np.full_like(along, np.nan), where=length > 0)
+    cone = np.arccos(np.clip(cos_cone, -1.0, 1.0))
     readings = np.concatenate([joints[:, MOTOR_LEGS, 0], joints[:, PISTON_LEGS, 2]], axis=1)
     data = design.derived
     if data.has_offsets:
@@ -218,10 +272,13 @@ def reachability(design: Design, poses) -> Reachability:
 
 
 def sphere_angles(design: Design, poses) -> np.ndarray:
-    """Angle between each leg and the platform normal (radians), (6,) or (N, 6)."""
+    """Angle between each leg and the platform normal (radians), (6,) or (N, 6); NaN for a
+    leg of zero length."""
     arr, single = as_batch(poses, 6)
     d = leg_vectors(design, arr)
     normal = rotation_matrix(arr)[:, :, 2]
-    cos = np.sum(d * normal[:, None, :], axis=-1) / np.linalg.norm(d, axis=-1)
+    along = np.sum(d * normal[:, None, :], axis=-1)
+    length = np.linalg.norm(d, axis=-1)
+    cos = np.divide(along, length, out=np.full_like(along, np.nan), where=length > 0)
     ang = np.arccos(np.clip(cos, -1.0, 1.0))
     return ang[0] if single else ang

@@ -79,8 +79,13 @@ class LegState:
 
 
 def _directions(state: LegState, normals: np.ndarray) -> np.ndarray:
-    """Row directions of J_x: the motor plane normals and the piston unit vectors."""
-    return np.concatenate([normals, state.leg[:, 3:] / state.length[:, 3:, None]], axis=1)
+    """Row directions of J_x: the motor plane normals and the piston unit vectors (NaN for a
+    piston leg of zero length, which has no direction)."""
+    length = state.length[:, 3:, None]
+    unit = np.divide(
+        state.leg[:, 3:], length, out=np.full_like(state.leg[:, 3:], np.nan), where=length > 0
+    )
+    return np.concatenate([normals, unit], axis=1)
 
 
 def constraint_residuals(

@@ -22,8 +22,9 @@ from .inverse import inverse_kinematics
 from .jacobian import inverse_velocity, twist_from_pose_rate
 from .trajectory import Trajectory
 
-#: Most setpoints one call makes (a clean error instead of a MemoryError).
-MAX_SETPOINTS = 10_000_000
+#: Most setpoints one call makes (a clean error instead of a MemoryError): checking and
+#: writing a million takes about 1.7 GB and 100 s.
+MAX_SETPOINTS = 1_000_000
 
 
 def hermite(trajectory: Trajectory, times) -> Trajectory:
@@ -66,9 +67,12 @@ def grid(trajectory: Trajectory, rate: float) -> np.ndarray:
     if not (isinstance(rate, (int, float)) and math.isfinite(rate) and rate > 0):
         raise ValueError(f"rate must be a positive number of Hz, got {rate!r}")
     t0, t1 = float(trajectory.times[0]), float(trajectory.times[-1])
-    count = math.ceil((t1 - t0) * rate - 1e-9) + 1
-    if count > MAX_SETPOINTS:
-        raise ValueError(f"{count} setpoints at {rate:g} Hz: at most {MAX_SETPOINTS}")
+    periods = (t1 - t0) * rate
+    if not periods <= MAX_SETPOINTS - 1:  # also an infinite product of a huge rate
+        raise ValueError(
+            f"{t1 - t0:.6g} s at {rate:g} Hz: at most {MAX_SETPOINTS:,} setpoints are allowed"
+        )
+    count = math.ceil(periods - 1e-9) + 1
     return t0 + np.arange(count) / rate
 
 

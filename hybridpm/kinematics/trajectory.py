@@ -8,6 +8,9 @@ omega = E(pose) (roll', pitch', yaw') and alpha = E (roll'', ...) + E' (roll', .
 The generators are analytic; :func:`from_samples` differentiates a recorded pose sequence
 (for example from an ``.ikd`` file) through an interpolating cubic spline, so its rates and
 accelerations are the exact derivatives of one smooth curve through the samples.
+
+A generated or resampled trajectory, and a recording kept at its own times, holds at most
+``MAX_SAMPLES`` (100,000) samples: the inverse dynamics of one sample takes about 3 kB.
 """
 
 from __future__ import annotations
@@ -21,6 +24,8 @@ from scipy.interpolate import CubicSpline
 from ..model.pose import as_batch, euler_rate_matrix
 from .jacobian import twist_from_pose_rate
 
+#: Most samples of a generated, resampled or recorded trajectory (see the module docstring).
+MAX_SAMPLES = 100_000
 #: Names of the six pose coordinates, for :func:`sine`.
 COORDINATES = ("x", "y", "z", "roll", "pitch", "yaw")
 
@@ -97,8 +102,12 @@ def _times(duration: float, samples: int) -> np.ndarray:
         isinstance(duration, (int, float, np.number)) and math.isfinite(duration) and duration > 0
     ):
         raise ValueError(f"duration must be positive and finite, got {duration!r}")
-    if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 2:
-        raise ValueError(f"samples must be an integer >= 2, got {samples!r}")
+    if (
+        isinstance(samples, bool)
+        or not isinstance(samples, (int, np.integer))
+        or not 2 <= samples <= MAX_SAMPLES
+    ):
+        raise ValueError(f"samples must be an integer from 2 to {MAX_SAMPLES:,}, got {samples!r}")
     return np.linspace(0.0, float(duration), int(samples))
 
 
@@ -227,7 +236,8 @@ def from_samples(times, poses, samples: int | None = None) -> Trajectory:
         Recorded poses (design unit, radians); angles are unwrapped before interpolation, so
         the result may leave [-pi, pi) but never jumps.
     samples : int, optional
-        Resample on this many evenly spaced times; by default keep the recorded times.
+        Resample on this many evenly spaced times (2 to ``MAX_SAMPLES``); by default keep
+        the recorded times, of which there may then be at most ``MAX_SAMPLES``.
 
     The spline is "not-a-knot" (exact for cubic motion); with two samples it is a straight
     line at constant speed.
@@ -256,6 +266,11 @@ def from_samples(times, poses, samples: int | None = None) -> Trajectory:
     t, p = t[keep], p[keep]
     if t.size < 2:
         raise ValueError("a recorded trajectory needs at least 2 distinct times")
+    if samples is None and t.size > MAX_SAMPLES:
+        raise ValueError(
+            f"a recorded trajectory of {t.size:,} samples is longer than the {MAX_SAMPLES:,} "
+            "a trajectory may hold: resample it on fewer"
+        )
     p[:, 3:] = np.unwrap(p[:, 3:], axis=0)
     spline = CubicSpline(t, p, axis=0)
     if samples is not None:

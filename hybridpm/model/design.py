@@ -5,6 +5,14 @@ A :class:`Design` is the thesis design built from its radii unless it carries a
 axes and actuator offsets, leg by leg.  Everything derived from a design once (anchor
 arrays, leg frames, inverse-kinematics weights, limit bounds) is its read-only
 :attr:`Design.derived` (:class:`hybridpm.model.derived.DerivedData`).
+
+Lengths have documented ranges, in whatever unit the design uses, so that everything
+computed from a design (squares of lengths, Jacobians, workspace volumes, the SI twin of a
+millimetre design) stays finite and meaningful: every radius and the stroke lie in
+``LENGTH_RANGE`` = [1e-9, 1e9]; the largest of them is at most ``MAX_LENGTH_RATIO`` = 1e6
+times the smallest; the piston and leg-length ranges, the coordinates of a leg geometry's
+points and the piston offsets are at most ``MAX_LENGTH_RATIO`` times the largest radius
+in size.
 """
 
 from __future__ import annotations
@@ -16,6 +24,11 @@ from functools import cached_property
 import numpy as np
 
 from .derived import DerivedData
+
+#: Smallest and largest radius or stroke of a design, in its own length unit.
+LENGTH_RANGE = (1e-9, 1e9)
+#: Largest ratio between the lengths of one design (see the module docstring).
+MAX_LENGTH_RATIO = 1e6
 
 
 @dataclass(frozen=True)
@@ -76,6 +89,21 @@ class LegGeometry:
                 arr = np.where(unit[:, None], arr, arr / norms[:, None])
             object.__setattr__(self, name, _tuples(arr))
 
+    def check_size(self, longest: float) -> None:
+        """``ValueError`` naming the part whose points or piston offsets reach beyond
+        ``longest`` (a length) from the origin or from zero."""
+        for name in ("base_points", "platform_points", "actuator_offsets"):
+            value = getattr(self, name)
+            if value is None:
+                continue
+            arr = np.abs(np.array(value))
+            size = float(arr[3:].max() if name == "actuator_offsets" else arr.max())
+            if size > longest:
+                raise ValueError(
+                    f"{name} must be at most {longest:g} in size ({MAX_LENGTH_RATIO:g} times "
+                    f"the largest radius or stroke), got {size:g}"
+                )
+
     def as_dict(self) -> dict:
         """The parts given, as nested lists (for JSON)."""
         out = {}
@@ -101,7 +129,9 @@ class Design:
     Parameters
     ----------
     inner_radius, outer_radius : float
-        Base radii r_a of the motor legs and r_b of the piston legs; r_b > r_a > 0.
+        Base radii r_a of the motor legs and r_b of the piston legs; r_b > r_a > 0.  Every
+        radius and the stroke lie in ``LENGTH_RANGE``, within ``MAX_LENGTH_RATIO`` of each
+        other (see the module docstring).
     stroke : float
         Maximum stroke S of the pistons; the reset pose is (0, 0, S, 0, 0, 0).
     platform_inner_radius, platform_outer_radius : float or None
@@ -139,11 +169,11 @@ class Design:
     geometry: LegGeometry | None = None
 
     def __post_init__(self) -> None:
-        for name in ("inner_radius", "outer_radius", "stroke"):
-            _positive(name, getattr(self, name))
-        for name in ("platform_inner_radius", "platform_outer_radius"):
+        lengths = {}
+        for name in _LENGTH_FIELDS:
             if getattr(self, name) is not None:
-                _positive(name, getattr(self, name))
+                lengths[name] = _length(name, getattr(self, name))
+        _within_ratio(lengths)
         if not self.outer_radius > self.inner_radius:
             raise ValueError(
                 f"outer_radius ({self.outer_radius:g}) must be greater than "
@@ -158,13 +188,16 @@ class Design:
             object.__setattr__(self, "piston_range", (0.5 * self.stroke, 1.5 * self.stroke))
         if self.leg_length_range is None:
             object.__setattr__(self, "leg_length_range", tuple(self.piston_range))
-        for name, low, high in (
-            ("motor_range", -math.pi, math.pi),
-            ("piston_range", 0.0, math.inf),
-            ("leg_length_range", 0.0, math.inf),
-            ("ujoint_range", 0.0, math.pi),
+        longest = MAX_LENGTH_RATIO * max(lengths.values())
+        why = f" ({MAX_LENGTH_RATIO:g} times the largest radius or stroke)"
+        for name, low, high, note in (
+            ("motor_range", -math.pi, math.pi, ""),
+            ("piston_range", 0.0, longest, why),
+            ("leg_length_range", 0.0, longest, why),
+            ("ujoint_range", 0.0, math.pi, ""),
         ):
-            object.__setattr__(self, name, _interval(name, getattr(self, name), low, high))
+            bounds = _interval(name, getattr(self, name), low, high, note)
+            object.__setattr__(self, name, bounds)
         if not (
             isinstance(self.sphere_cone, (int, float))
             and math.isfinite(self.sphere_cone)
@@ -173,6 +206,8 @@ class Design:
             raise ValueError(f"sphere_cone must lie in (0, pi], got {self.sphere_cone!r}")
         if self.geometry is not None and not isinstance(self.geometry, LegGeometry):
             raise ValueError(f"geometry must be a LegGeometry, got {type(self.geometry).__name__}")
+        if self.geometry is not None:
+            self.geometry.check_size(longest)
 
     @property
     def platform_inner(self) -> float:
@@ -194,6 +229,25 @@ class Design:
         the outer anchors about the platform centre.
         """
         return self.platform_outer
+
+    @property
+    def max_extent(self) -> float:
+        """The largest size of a position, a tool offset, a leg radius or a piston reading
+        given for this design: ``MAX_LENGTH_RATIO`` times the characteristic length.
+
+        Larger values are refused where they are given, so that squared lengths stay finite.
+        """
+        return MAX_LENGTH_RATIO * self.characteristic_length
+
+    def check_extent(self, name: str, values) -> None:
+        """``ValueError`` naming ``name`` when a length of ``values`` (any shape) is larger
+        than :attr:`max_extent` in size."""
+        size = float(np.max(np.abs(values), initial=0.0))
+        if size > self.max_extent:
+            raise ValueError(
+                f"{name} must be at most {self.max_extent:g} in size ({MAX_LENGTH_RATIO:g} times "
+                f"the outer platform radius), got {size:g}"
+            )
 
     @cached_property
     def derived(self) -> DerivedData:
@@ -234,16 +288,44 @@ class Design:
         return Design(**values)
 
 
-def _positive(name: str, value: float) -> None:
+#: The radii and the stroke, checked against ``LENGTH_RANGE`` and ``MAX_LENGTH_RATIO``.
+_LENGTH_FIELDS = (
+    "inner_radius",
+    "outer_radius",
+    "stroke",
+    "platform_inner_radius",
+    "platform_outer_radius",
+)
+
+
+def _length(name: str, value: float) -> float:
     if not isinstance(value, (int, float, np.floating, np.integer)) or isinstance(value, bool):
         raise ValueError(f"{name} must be a number, got {value!r}")
     if not math.isfinite(value):
         raise ValueError(f"{name} must be finite, got {value!r}")
     if value <= 0:
         raise ValueError(f"{name} must be positive, got {value!r}")
+    low, high = LENGTH_RANGE
+    if not low <= value <= high:
+        raise ValueError(
+            f"{name} must lie within [{low:g}, {high:g}] (in the design's length unit), "
+            f"got {value:g}"
+        )
+    return float(value)
 
 
-def _interval(name: str, bounds, low: float, high: float) -> tuple[float, float]:
+def _within_ratio(lengths: dict[str, float]) -> None:
+    """The largest radius or stroke at most ``MAX_LENGTH_RATIO`` times the smallest."""
+    big = max(lengths, key=lengths.get)
+    small = min(lengths, key=lengths.get)
+    if lengths[big] > MAX_LENGTH_RATIO * lengths[small]:
+        raise ValueError(
+            f"{big} ({lengths[big]:g}) must be at most {MAX_LENGTH_RATIO:g} times "
+            f"{small} ({lengths[small]:g})"
+        )
+
+
+def _interval(name: str, bounds, low: float, high: float, note: str = "") -> tuple[float, float]:
     try:
         lo, hi = (float(b) for b in bounds)
     except (TypeError, ValueError):
@@ -253,5 +335,5 @@ def _interval(name: str, bounds, low: float, high: float) -> tuple[float, float]
     if not lo < hi:
         raise ValueError(f"{name} is empty: min {lo:g} is not below max {hi:g}")
     if lo < low or hi > high:
-        raise ValueError(f"{name} must lie within [{low:g}, {high:g}], got {bounds!r}")
+        raise ValueError(f"{name} must lie within [{low:g}, {high:g}]{note}, got {bounds!r}")
     return (lo, hi)

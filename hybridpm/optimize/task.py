@@ -23,6 +23,7 @@ import numpy as np
 
 from ..analysis.orientation import tilt_poses
 from ..dynamics.massprops import MassProperties
+from ..io.textfile import read_capped
 from ..kinematics.trajectory import Trajectory, from_samples
 from ..kinematics.trajectory_spec import parse_spec
 from ..model.design import Design
@@ -265,12 +266,13 @@ def load_task(source, folder: str | os.PathLike | None = None) -> Task:
     ):
         path = os.fspath(source)
         try:
-            with open(path, encoding="utf-8") as fh:
-                text = fh.read()
+            text = read_capped(path).decode("utf-8-sig")
         except OSError as exc:
             raise TaskError(f"cannot read {path}: {exc.strerror or exc}") from None
         except UnicodeDecodeError:
             raise TaskError(f"{path}: not UTF-8 text") from None
+        except ValueError as exc:
+            raise TaskError(f"{path}: {exc}") from None
         return load_task(text, os.path.dirname(os.path.abspath(path)) if folder is None else folder)
     if not isinstance(source, str):
         raise TypeError(f"cannot read a task from {type(source).__name__}")

@@ -32,6 +32,10 @@ MAX_BRANCH_JOINTS = 5
 LAMBDA_RANGE = (2, 6)
 #: Largest platform count ``enumerate_structures`` accepts (the list grows as its 4th power).
 MAX_ENUMERATED_PLATFORMS = 30
+#: Most platforms of one structure, and the largest DOF W (a valid W is at most N - 2B + 2,
+#: below six joints per platform): far beyond any mechanism, and numbers that stay small.
+MAX_PLATFORMS = 1000
+MAX_DOF = PLATFORM_JOINTS[-1] * MAX_PLATFORMS
 
 
 @dataclass(frozen=True)
@@ -151,9 +155,9 @@ def violations(lambda_: int, dof: int, platforms: int, platform_joints: int) -> 
     platform_joints : total number of joints N on the platforms.
     """
     lambda_ = _check_lambda(lambda_)
-    dof = _integer("dof", dof, 0)
-    B = _integer("platforms", platforms, 1)
-    N = _integer("platform_joints", platform_joints, 0)
+    dof = _integer("dof", dof, 0, MAX_DOF)
+    B = _integer("platforms", platforms, 1, MAX_PLATFORMS)
+    N = _integer("platform_joints", platform_joints, 0, PLATFORM_JOINTS[-1] * MAX_PLATFORMS)
     nums = _numbers(lambda_, dof, B, N)
     ok = _conditions(lambda_, B, N, nums)
     c = nums["twice_connections"] / 2
@@ -202,8 +206,10 @@ def synthesize(
     Parameters
     ----------
     lambda_ : DOF of the workspace, 2..6 (6 spatial, 3 planar or spherical).
-    dof : DOF W of the mechanism; there are b_v = W vacant branches for the actuators.
-    triangles, quadrilaterals, pentagons, hexagons : platforms with 3, 4, 5, 6 joints.
+    dof : DOF W of the mechanism, 0..``MAX_DOF``; there are b_v = W vacant branches for the
+        actuators.
+    triangles, quadrilaterals, pentagons, hexagons : platforms with 3, 4, 5, 6 joints, at
+        most ``MAX_PLATFORMS`` in all.
 
     Raises
     ------
@@ -212,7 +218,7 @@ def synthesize(
         limit) that the specification breaks.
     """
     counts = tuple(
-        _integer(name, value, 0)
+        _integer(name, value, 0, MAX_PLATFORMS)
         for name, value in zip(
             PLATFORM_SHAPES, (triangles, quadrilaterals, pentagons, hexagons), strict=True
         )
@@ -220,6 +226,8 @@ def synthesize(
     B = sum(counts)
     if B == 0:
         raise ValueError("at least one platform is needed (all platform counts are 0)")
+    if B > MAX_PLATFORMS:
+        raise ValueError(f"at most {MAX_PLATFORMS} platforms in all, got {B}")
     N = int(np.dot(counts, PLATFORM_JOINTS))
     problems = violations(lambda_, dof, B, N)
     if problems:
@@ -263,7 +271,7 @@ def enumerate_structures(lambda_: int, dof: int, max_platforms: int) -> list[Str
     hexagons) in ascending order.
     """
     lambda_ = _check_lambda(lambda_)
-    dof = _integer("dof", dof, 0)
+    dof = _integer("dof", dof, 0, MAX_DOF)
     max_platforms = _integer("max_platforms", max_platforms, 1, MAX_ENUMERATED_PLATFORMS)
     out = []
     for B in range(1, max_platforms + 1):

@@ -204,3 +204,7 @@ def test_bad_measurements_are_refused_with_a_clear_message(change, needle):
         calibrate(DEFAULT, poses, inverse_kinematics(DEFAULT, poses), loss="square")
     with pytest.raises(ValueError, match="noise position"):
         NoiseModel(position=-1.0)
+    with pytest.raises(ValueError, match="noise piston must be at most 1e\\+09"):
+        NoiseModel(piston=1e308)
+    with pytest.raises(ValueError, match="noise orientation must be at most 3.14159"):
+        NoiseModel(orientation=4.0)

@@ -12,6 +12,7 @@ from hybridpm import Design
 from hybridpm.analysis.interference import LEG_PAIRS, leg_clearances, segment_distance
 from hybridpm.analysis.limits import check_limits, default_leg_radius, stewart_counterpart
 from hybridpm.analysis.reachable import reachable_grid, reachable_mask, reachable_positions
+from hybridpm.model.pose import platform_anchors
 
 coords = st.floats(-10.0, 10.0)
 points = st.tuples(coords, coords, coords).map(np.array)
@@ -192,7 +193,28 @@ def test_zero_leg_radius_turns_interference_off():
     assert default_leg_radius(DEFAULT) == pytest.approx(50.0)
 
 
-@pytest.mark.parametrize("bad", [-1.0, math.nan, math.inf])
+@pytest.mark.filterwarnings("error::RuntimeWarning")
+def test_legs_crossing_in_their_radial_plane_have_clearance_zero_never_nan():
+    # Legs 1 and 2 share the radial plane x = 0; rolled about x they cross, and the
+    # expanded square of their distance rounds below 0 (found by a search of such poses).
+    rng = np.random.default_rng(0)
+    poses = np.zeros((2000, 6))
+    poses[:, 1], poses[:, 2] = rng.uniform(-500, 1500, 2000), rng.uniform(100, 2500, 2000)
+    poses[:, 3] = rng.uniform(2.0, math.pi, 2000)
+    gaps = leg_clearances(DEFAULT, poses)[:, LEG_PAIRS.index((0, 1))]
+    anchors = platform_anchors(DEFAULT.platform_points, poses)
+    base = DEFAULT.base_points
+    exact = segment_distance(
+        np.broadcast_to(base[0], (2000, 3)),
+        anchors[:, 0],
+        np.broadcast_to(base[1], (2000, 3)),
+        anchors[:, 1],
+    )
+    assert np.all(np.isfinite(gaps)) and np.sum(gaps == 0.0) > 0
+    np.testing.assert_allclose(gaps, exact, atol=1e-3)
+
+
+@pytest.mark.parametrize("bad", [-1.0, math.nan, math.inf, 1.6e9])
 def test_bad_leg_radius_is_refused(bad):
     with pytest.raises(ValueError, match="leg_radius"):
         check_limits(DEFAULT, DEFAULT.reset_pose, leg_radius=bad)

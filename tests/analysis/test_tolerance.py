@@ -155,6 +155,14 @@ def test_samples_are_deterministic_and_shaped():
         ),
         (lambda: tolerance_vector(PARAMS, base=-1.0), "tolerances must be finite"),
         (
+            lambda: tolerance_vector(PARAMS, platform=1e30),
+            "tolerance of leg1.platform.x must be at most 1500, the outer platform radius",
+        ),
+        (
+            lambda: tolerance_vector(PARAMS, motor_offset=1.0),
+            "tolerance of motor1.offset must be at most 0.785398 rad",
+        ),
+        (
             lambda: tolerance_batch(DEFAULT, POSES, np.zeros((5, 41))),
             r"samples must have shape \(M, 42\)",
         ),

@@ -155,6 +155,8 @@ def test_progress_is_reported_up_to_the_total():
         ({"orientation": (0.0, 0.0)}, "orientation"),
         ({"orientation": (0.0, math.nan, 0.0)}, "orientation"),
         ({"leg_radius": -1.0}, "leg_radius"),
+        ({"leg_radius": 1e308}, "leg_radius must be at most"),
+        ({"resolution": 2000}, "resolution must be an integer from 4 to 256"),
     ],
 )
 def test_bad_workspace_input_is_refused(kwargs, match):
@@ -382,12 +384,28 @@ def test_errors_grow_with_height():
     assert worst[0] < worst[1] < worst[2]
 
 
-@pytest.mark.parametrize("bad", [-1.0, math.nan])
+@pytest.mark.parametrize("bad", [-1.0, math.nan, 1e308])
 def test_bad_sigma_is_refused(bad):
     with pytest.raises(ValueError, match="motor_sigma"):
         error_ellipsoid(DEFAULT, DEFAULT.reset_pose, bad, 0.01)
     with pytest.raises(ValueError, match="piston_sigma"):
         error_ellipsoid(DEFAULT, DEFAULT.reset_pose, 0.01, bad)
+    with pytest.raises(ValueError, match="piston_sigma"):
+        design_study([1000], [1500], piston_sigma=bad, workers=1)
+
+
+@pytest.mark.parametrize(
+    "kwargs, needle",
+    [
+        ({"resolution": 2000}, "resolution must be an integer from 4 to 256"),
+        ({"leg_radius": 1e308}, "leg_radius must be at most"),
+        ({"inner_radii": range(101), "outer_radii": range(101)}, "at most 10,000 pairs"),
+    ],
+)
+def test_a_design_study_refuses_absurd_sizes_before_it_starts(kwargs, needle):
+    args = {"inner_radii": [1000], "outer_radii": [1500], **kwargs}
+    with pytest.raises(ValueError, match=needle):
+        design_study(args.pop("inner_radii"), args.pop("outer_radii"), **args)
 
 
 # -- design study -----------------------------------------------------------------------

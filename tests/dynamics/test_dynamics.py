@@ -291,6 +291,14 @@ def test_bad_input_is_rejected():
 def test_mass_properties_are_validated():
     with pytest.raises(ValueError, match="mass must be finite and >= 0"):
         RigidBody(-1.0)
+    with pytest.raises(ValueError, match="mass must be at most 1e\\+12"):
+        MassProperties.uniform(1e308, 1.5)
+    with pytest.raises(ValueError, match="com must be at most 1e\\+12"):
+        RigidBody.point(1.0, [0, 0, 1e300])
+    with pytest.raises(ValueError, match="gravity must be at most 1e\\+12"):
+        MassProperties(gravity=[0, 0, -1e308])
+    with pytest.raises(ValueError, match="rod_mass must be at most 1e\\+12"):
+        MassProperties(rod_mass=1e13)
     with pytest.raises(ValueError, match="symmetric"):
         RigidBody(1.0, inertia=[[1, 0.5, 0], [0, 1, 0], [0, 0, 1]])
     with pytest.raises(ValueError, match="positive semi-definite"):

@@ -195,7 +195,7 @@ def test_a_diverging_simulation_stops_and_says_so(capfd, tmp_path, monkeypatch):
     ("options", "message"),
     [
         ({"controller": "lqr"}, "unknown controller 'lqr'"),
-        ({"kp": -1.0}, "kp must be finite and >= 0"),
+        ({"kp": -1.0}, r"kp must be finite, >= 0 and at most 1e\+12"),
         ({"kd": [1.0, 2.0]}, "kd must be one number or six"),
         ({"rate": 0.0}, "rate must be positive"),
         ({"rate": 1e6}, f"the most is {MAX_STEPS}"),

@@ -93,11 +93,28 @@ def test_a_singular_solution_is_not_returned_as_good():
         ([1, 1, 1, 1, 1], "shape"),
         ([np.nan, 1, 1, 1, 1, 1], "finite"),
         ([1, 1, 1, 1, -1, 1], "positive"),
+        ([1, 1, 1, 1, 1e308, 1], "piston lengths must be at most 1.5e\\+09"),
     ],
 )
 def test_bad_actuators(act, message):
     with pytest.raises(ValueError, match=message):
         forward_kinematics(DEFAULT, act)
+    with pytest.raises(ValueError, match=message):
+        forward_kinematics(DEFAULT, act, all_modes=True)
+
+
+@pytest.mark.filterwarnings("error::RuntimeWarning")
+def test_a_degenerate_start_is_not_converged_in_both_solvers():
+    # From the pose 0 every leg of the congruent platform has zero length: no direction.
+    act = inverse_kinematics(DEFAULT, DEFAULT.reset_pose)
+    one = forward_kinematics(DEFAULT, act, np.zeros(6))
+    batch = forward_kinematics(
+        DEFAULT, np.stack([act, act]), np.stack([np.zeros(6), DEFAULT.reset_pose])
+    )
+    assert one.status == batch.status[0] == "not converged" and not one.converged
+    assert one.iterations == batch.iterations[0] == 0
+    assert one.residual == batch.residual[0] == pytest.approx(2000.0)
+    assert np.isnan(one.pose).all() and batch.converged.tolist() == [False, True]
 
 
 def test_single_and_batched_solvers_agree_on_every_outcome():

@@ -1,10 +1,12 @@
 """Closed-form inverse kinematics, leg joints and reachability."""
 
 import numpy as np
+import pytest
 from hypothesis import given
-from support import DEFAULT, IMIDAS, random_poses, reachable_poses
+from support import DEFAULT, IMIDAS, perturbed, random_poses, reachable_poses
 
 from hybridpm import Design, inverse_kinematics, leg_joints, reachability
+from hybridpm.kinematics.inverse import LIMIT_NAMES, sphere_angles
 from hybridpm.model.pose import platform_anchors
 
 
@@ -125,3 +127,35 @@ def test_reachability_reads_the_same_actuator_values_as_the_ik():
         r._values[:, :6], inverse_kinematics(DEFAULT, poses), rtol=1e-12, atol=1e-12
     )
     assert 0 < r.ok.sum() < len(poses)
+
+
+def test_limits_hold_the_values_and_ranges_of_the_violated_limits():
+    design = perturbed(DEFAULT, 9)
+    rng = np.random.default_rng(5)
+    poses = design.reset_pose + rng.uniform(-1, 1, (200, 6)) * [900, 900, 1500, 0.6, 0.6, 1.5]
+    reach = reachability(design, poses)
+    bounds = design.derived.limit_bounds
+    assert not reach.ok.all() and reach.ok.any()
+    for i in range(len(poses)):
+        found = reach.limits(i)
+        assert [v.name for v in found] == [n for n, m in reach.violations.items() if m[i]]
+        assert [v.reason() for v in found] == reach.reasons(i)
+        for v in found:
+            col = LIMIT_NAMES.index(v.name)
+            assert (v.low, v.high) == tuple(bounds[:, col])
+            assert not v.low <= v.value <= v.high
+            shown = v.as_dict()
+            scale = np.degrees(1.0) if v.angle else 1.0
+            assert shown["value"] == pytest.approx(v.value * scale, rel=1e-11)
+            assert shown["allowed"] == pytest.approx([v.low * scale, v.high * scale], rel=1e-11)
+    assert reach.limits(int(np.flatnonzero(reach.ok)[0])) == []
+
+
+@pytest.mark.filterwarnings("error::RuntimeWarning")
+def test_legs_of_zero_length_violate_their_cone_without_warnings():
+    # The congruent platform in the base plane: every leg has zero length.
+    reach = reachability(DEFAULT, np.zeros(6))
+    cones = [v for v in reach.limits(0) if v.name.endswith("spherical joint")]
+    assert len(cones) == 6 and all(np.isnan(v.value) for v in cones)
+    assert cones[0].reason() == "Leg 1 spherical joint: undefined (the leg has zero length)"
+    assert np.isnan(sphere_angles(DEFAULT, np.zeros(6))).all()

@@ -1,6 +1,7 @@
 """Jacobians against finite differences, velocity round trips and singularity classes."""
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from support import DEFAULT, IMIDAS, random_poses, reachable_poses
 
@@ -156,6 +157,7 @@ def test_batched_classes_and_conditioning():
     assert smin[0] > 0
 
 
+@pytest.mark.filterwarnings("error::RuntimeWarning")
 def test_degenerate_poses_count_as_singular():
     # Zero-length legs (platform in the base) and a motor leg on its radial axis.
     poses = np.array([[0.0, 0, 0, 0, 0, 0], [0.0, 400.0, 500.0, np.radians(-30.0), 0, 0]])

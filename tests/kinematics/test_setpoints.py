@@ -33,6 +33,8 @@ def test_grid_is_one_period_apart_and_holds_the_end():
         grid(traj, 0.0)
     with pytest.raises(ValueError, match="at most"):
         grid(traj, 1e9)
+    with pytest.raises(ValueError, match="at most 1,000,000 setpoints"):
+        grid(traj, 1e308)  # once an OverflowError
 
 
 @pytest.mark.parametrize(

@@ -8,6 +8,7 @@ from scipy.spatial.transform import Rotation
 from support import DEFAULT, random_poses
 
 from hybridpm.kinematics.trajectory import (
+    MAX_SAMPLES,
     Trajectory,
     circle,
     from_samples,
@@ -169,8 +170,12 @@ def test_bad_input_is_rejected_with_a_clear_message():
         from_samples([0.0, 1.0], np.zeros((2, 5)))
     with pytest.raises(ValueError, match="duration must be positive"):
         quintic(home, home, -1.0)
-    with pytest.raises(ValueError, match="samples must be an integer >= 2"):
+    with pytest.raises(ValueError, match="samples must be an integer from 2 to 100,000"):
         quintic(home, home, 1.0, 1)
+    with pytest.raises(ValueError, match="samples must be an integer from 2 to 100,000"):
+        quintic(home, home, 1.0, MAX_SAMPLES + 1)
+    with pytest.raises(ValueError, match="longer than the 100,000"):
+        from_samples(np.arange(MAX_SAMPLES + 1.0), np.tile(home, (MAX_SAMPLES + 1, 1)))
     with pytest.raises(ValueError, match="radius must be positive"):
         circle(home, 0.0, 1.0)
     with pytest.raises(ValueError, match="unknown coordinate 'w'"):

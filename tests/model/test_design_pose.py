@@ -9,7 +9,9 @@ from hypothesis import strategies as st
 from viser.transforms import SO3
 
 from hybridpm import Design, quaternion, rotation_matrix
+from hybridpm.model.design import LegGeometry
 from hybridpm.model.pose import euler_from_matrix, euler_rate_matrix
+from hybridpm.model.units import si_design
 
 
 def test_default_design_is_the_thesis_design():
@@ -33,18 +35,77 @@ def test_default_design_is_the_thesis_design():
         (dict(inner_radius=1000, outer_radius=float("inf")), "outer_radius"),
         (dict(inner_radius=-1, outer_radius=1000), "inner_radius"),
         (dict(inner_radius=1000, outer_radius=1500, stroke=0), "stroke"),
-        (dict(inner_radius=1000, outer_radius=1500, platform_inner_radius=-3), "platform_inner_radius"),
-        (dict(inner_radius=1000, outer_radius=1500, platform_outer_radius=900), "platform_outer_radius"),
+        (
+            dict(inner_radius=1000, outer_radius=1500, platform_inner_radius=-3),
+            "platform_inner_radius",
+        ),
+        (
+            dict(inner_radius=1000, outer_radius=1500, platform_outer_radius=900),
+            "platform_outer_radius",
+        ),
         (dict(inner_radius=1000, outer_radius=1500, motor_range=(2.0, 1.0)), "motor_range"),
         (dict(inner_radius=1000, outer_radius=1500, piston_range=(100.0, 100.0)), "piston_range"),
-        (dict(inner_radius=1000, outer_radius=1500, ujoint_range=(0.5, float("nan"))), "ujoint_range"),
+        (
+            dict(inner_radius=1000, outer_radius=1500, ujoint_range=(0.5, float("nan"))),
+            "ujoint_range",
+        ),
         (dict(inner_radius=1000, outer_radius=1500, sphere_cone=0.0), "sphere_cone"),
         (dict(inner_radius="a", outer_radius=1500), "inner_radius"),
+        # Documented ranges: lengths in [1e-9, 1e9], within 1e6 of each other.
+        (dict(inner_radius=1e307, outer_radius=1e308), "inner_radius must lie within"),
+        (dict(inner_radius=1000, outer_radius=1e308), "outer_radius must lie within"),
+        (dict(inner_radius=1e-10, outer_radius=1e-9), "inner_radius must lie within"),
+        (dict(inner_radius=1000, outer_radius=1500, stroke=2e9), "stroke must lie within"),
+        (dict(inner_radius=1e-3, outer_radius=1e4), "outer_radius .* at most 1e\\+06 times inner"),
+        (dict(inner_radius=1, outer_radius=2, stroke=1e7), "stroke .* at most 1e\\+06 times"),
+        (
+            dict(inner_radius=1000, outer_radius=1500, platform_inner_radius=1e-4),
+            "stroke .* at most 1e\\+06 times platform_inner_radius",
+        ),
+        (dict(inner_radius=1000, outer_radius=1500, piston_range=(0, 1e300)), "piston_range"),
+        (dict(inner_radius=1000, outer_radius=1500, leg_length_range=(1, 3e9)), "leg_length_range"),
+        (
+            dict(
+                inner_radius=1000,
+                outer_radius=1500,
+                geometry=LegGeometry(base_points=np.full((6, 3), 1e300)),
+            ),
+            "base_points must be at most",
+        ),
+        (
+            dict(
+                inner_radius=1000,
+                outer_radius=1500,
+                geometry=LegGeometry(actuator_offsets=[0, 0, 0, 0, 0, -3e9]),
+            ),
+            "actuator_offsets must be at most",
+        ),
     ],
 )
 def test_invalid_designs_name_the_field(kwargs, field):
     with pytest.raises(ValueError, match=field):
         Design(**kwargs)
+
+
+@pytest.mark.parametrize("scale", [1e-9, 1e-3, 1.0, 1e3, 1e9 / 2000])
+def test_designs_across_the_documented_ranges_compute_finite_values(scale):
+    d = Design(1000 * scale, 1500 * scale, 2000 * scale)
+    assert d.max_extent == pytest.approx(1.5e9 * scale)
+    pose = d.reset_pose + np.array([100, -50, 0, 0.1, 0.05, 0.2]) * np.array([scale] * 3 + [1] * 3)
+    from hybridpm import conditioning, inverse_kinematics, reachability
+
+    with np.errstate(all="raise"):
+        act = inverse_kinematics(d, pose)
+        assert np.all(np.isfinite(act)) and reachability(d, pose).ok[0]
+        assert np.isfinite(conditioning(d, pose)[0])
+    assert si_design(d).inner_radius == pytest.approx(1e-3 * d.inner_radius)
+
+
+def test_check_extent_names_the_value():
+    d = Design(1000, 1500)
+    d.check_extent("x", [1.5e9, -1.5e9])
+    with pytest.raises(ValueError, match="x must be at most 1.5e\\+09 in size"):
+        d.check_extent("x", [0.0, -1.6e9])
 
 
 def test_with_changes_validates_and_follows_the_stroke():

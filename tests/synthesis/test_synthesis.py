@@ -146,6 +146,9 @@ def test_condition_1_lower_bound_and_branch_limit_through_violations():
         (dict(lambda_=6, dof=6, pentagons=-2), "pentagons"),
         (dict(lambda_=6, dof=6, triangles=True), "triangles"),
         (dict(lambda_=6, dof=6), "at least one platform"),
+        (dict(lambda_=6, dof=6, hexagons=10**11), "hexagons must be from 0 to 1000"),
+        (dict(lambda_=6, dof=10**20, hexagons=3), "dof must be from 0 to 6000"),
+        (dict(lambda_=6, dof=6, hexagons=600, pentagons=600), "at most 1000 platforms"),
     ],
 )
 def test_bad_input_names_the_problem(kwargs, name):
