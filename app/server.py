@@ -6,6 +6,7 @@ from __future__ import annotations
 import threading
 import warnings
 
+import numpy as np
 import viser
 
 from hybridpm import Design
@@ -44,6 +45,9 @@ class HybridApp:
         Port; 0 lets the system pick a free one (see :attr:`port`).
     design : Design
         Construction every new tab starts with.
+    pose : array_like (6,), optional
+        Pose every new tab starts at (design unit, radians; within the design's pose
+        ranges); by default the reset pose.
     token : str or None
         A secret every page and websocket must carry (see :attr:`url`); None for none.
     allowed_origins : iterable of str
@@ -61,12 +65,14 @@ class HybridApp:
         port: int = 8080,
         design: Design = DEFAULT_DESIGN,
         *,
+        pose=None,
         token: str | None = None,
         allowed_origins=(),
         max_sessions: int = MAX_SESSIONS,
         shared: Shared | None = None,
     ):
         self.design = design
+        self.pose = None if pose is None else np.array(pose, dtype=float)
         self.token = token
         self.max_sessions = int(max_sessions)
         self.sessions: dict[int, Session] = {}
@@ -112,7 +118,11 @@ class HybridApp:
             return
         viser_hooks.guard_uploads(client, self.uploads)
         session = Session(
-            Surface.of_client(client), self.scheduler, self.design, shared=self.shared
+            Surface.of_client(client),
+            self.scheduler,
+            self.design,
+            shared=self.shared,
+            pose=self.pose,
         )
         with self._lock:
             if client.client_id in self._admitted:

@@ -41,6 +41,7 @@ class Session:
         design: Design = DEFAULT_DESIGN,
         seed: int | None = None,
         shared: Shared | None = None,
+        pose=None,
     ):
         self.surface = surface
         self._own = shared is None
@@ -52,7 +53,12 @@ class Session:
             self.views = layout.build(
                 Context(self.state, surface, self.binder, scheduler, self.shared)
             )
-        self.state.say("Ready: platform at the reset position")
+        if pose is None:
+            self.state.say("Ready: platform at the reset position")
+        else:
+            with self.state.changing():
+                self.state.set_pose(pose, source="user")
+            self.state.say("Ready: platform at the pose asked at start")
 
     def view(self, cls: type[View]) -> View:
         """The session's view of class ``cls``."""

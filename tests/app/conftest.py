@@ -60,10 +60,11 @@ def shared():
 @pytest.fixture
 def make_session(viser_server, scheduler, recorded, shared):
     """Makes sessions drawn on the server's own GUI and scene (no browser), sharing
-    ``shared`` as a server's sessions do; all are closed at the end."""
+    ``shared`` as a server's sessions do (keywords go to :class:`Session`); all are closed
+    at the end."""
     made: list[Session] = []
 
-    def make() -> Session:
+    def make(**options) -> Session:
         surface = Surface(
             viser_server.gui,
             viser_server.scene,
@@ -71,7 +72,7 @@ def make_session(viser_server, scheduler, recorded, shared):
             lambda title, text, color: recorded.notices.append((title, text, color)),
             lambda name, data: recorded.downloads.append((name, data)),
         )
-        made.append(Session(surface, scheduler, seed=0, shared=shared))
+        made.append(Session(surface, scheduler, seed=0, shared=shared, **options))
         return made[-1]
 
     yield make

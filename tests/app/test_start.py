@@ -1,17 +1,23 @@
-"""Starting the app from the command line: URL printed, page served, Ctrl-C stops it."""
+"""Starting the app from the command line: URL printed, page served, Ctrl-C and SIGTERM stop
+it; an address it cannot listen on fails at once with one line and exit code 2."""
 
 import re
 import signal
+import socket
 import subprocess
 import sys
 import time
 import urllib.request
 
+import numpy as np
 import pytest
 
 
-@pytest.mark.parametrize("command", [["-m", "app"], ["-m", "hybridpm.cli", "serve"]])
-def test_the_app_serves_on_loopback_and_stops_on_ctrl_c(command):
+@pytest.mark.parametrize(
+    "command, stop",
+    [(["-m", "app"], signal.SIGINT), (["-m", "hybridpm.cli", "serve"], signal.SIGTERM)],
+)
+def test_the_app_serves_on_loopback_and_stops_on_ctrl_c_or_sigterm(command, stop):
     proc = subprocess.Popen(
         [sys.executable, *command, "--port", "0"],
         stdout=subprocess.PIPE,
@@ -28,16 +34,95 @@ def test_the_app_serves_on_loopback_and_stops_on_ctrl_c(command):
         assert url, "no URL printed"
         with urllib.request.urlopen(url, timeout=30) as response:
             assert response.status == 200 and b"<html" in response.read().lower()
-        proc.send_signal(signal.SIGINT)
+        proc.send_signal(stop)
         out, _ = proc.communicate(timeout=30)
-        assert proc.returncode == 0 and "stopping" in out
+        assert proc.returncode == 0 and "stopping" in out and "Traceback" not in out
     finally:
         if proc.poll() is None:
             proc.kill()
 
 
-def test_a_bad_port_is_a_usage_error():
-    proc = subprocess.run(
-        [sys.executable, "-m", "app", "--port", "70000"], capture_output=True, text=True
-    )
-    assert proc.returncode == 2 and "port must be in 0..65535" in proc.stderr
+def _refused(args: list[str]) -> str:
+    """stderr of a start that must fail at once with exit code 2 and one line."""
+    proc = subprocess.run([sys.executable, *args], capture_output=True, text=True, timeout=30)
+    assert proc.returncode == 2, proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1 and "Traceback" not in proc.stderr
+    assert "running at" not in proc.stdout
+    return proc.stderr
+
+
+@pytest.mark.parametrize(
+    "args, needle",
+    [
+        (["-m", "app", "--port", "70000"], "port must be in 0..65535"),
+        (["-m", "hybridpm.cli", "serve", "--port", "-1"], "port must be in 0..65535"),
+        (["-m", "app", "--host", "10.255.255.1", "--port", "0", "--token"], "not an address of this machine"),
+        (["-m", "app", "--host", "no-such-host.invalid", "--port", "0", "--token"], "cannot resolve"),
+    ],
+)
+def test_an_address_it_cannot_listen_on_fails_at_once(args, needle):
+    assert needle in _refused(args)
+
+
+def test_a_taken_port_is_an_error_not_the_next_port():
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        port = taken.getsockname()[1]
+        err = _refused(["-m", "app", "--port", str(port)])
+    assert f"127.0.0.1:{port}" in err and "already in use" in err
+
+
+def test_a_port_taken_after_the_check_stops_the_server_viser_moved(monkeypatch):
+    import app.main as app_main
+
+    # The port is taken between the check and viser's bind: viser takes the next port.
+    monkeypatch.setattr(app_main, "check_address", lambda host, port: None)
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        port = taken.getsockname()[1]
+        with pytest.raises(app_main.StartError, match="already in use"):
+            app_main.start("127.0.0.1", port)
+        with socket.socket() as probe:  # nothing is left listening on the next port
+            assert probe.connect_ex(("127.0.0.1", port + 1)) != 0
+
+
+def test_a_start_state_from_a_design_file_and_a_pose(tmp_path, make_session):
+    import app.main as app_main
+    from hybridpm.io.designfile import write_design
+    from hybridpm.model.design import Design
+
+    path = tmp_path / "d.json"
+    write_design(path, Design(900.0, 1600.0, 1800.0))
+    design, pose = app_main.start_state(path, [10, -20, 1400, 0, 5, -3])
+    assert (design.inner_radius, design.outer_radius, design.stroke) == (900, 1600, 1800)
+    np.testing.assert_allclose(pose, [10, -20, 1400, 0, np.radians(5), np.radians(-3)])
+    session = make_session(design=design, pose=pose)
+    np.testing.assert_allclose(session.state.pose, pose)
+    assert session.state.design.outer_radius == 1600
+    assert session.state.pose_state.reachable
+
+
+@pytest.mark.parametrize(
+    "design_text, pose, needle",
+    [
+        (None, ["0", "0", "5000", "0", "0", "0"], "--pose z must lie in [0, 4000]"),
+        (None, ["0", "0", "1500", "0", "200", "0"], "--pose pitch must lie in [-180, 180]"),
+        ('{"inner_radius": 1000}', None, "missing field 'outer_radius'"),
+        ("not json", None, "not valid JSON"),
+        ("", None, "cannot read"),
+    ],
+)
+def test_a_bad_start_state_is_a_usage_error(tmp_path, design_text, pose, needle):
+    args = ["-m", "app", "--port", "0"]
+    if design_text is not None:
+        path = tmp_path / "d.json"
+        if design_text:
+            path.write_text(design_text)
+        args += ["--design", str(path)]
+    if pose is not None:
+        args += ["--pose", *pose]
+    proc = subprocess.run([sys.executable, *args], capture_output=True, text=True, timeout=30)
+    assert proc.returncode == 2 and needle in proc.stderr and "Traceback" not in proc.stderr
+    assert "running at" not in proc.stdout
