@@ -4,12 +4,17 @@ numpy releases the GIL inside its array loops, so threads over cache-sized chunk
 core without the copies of a process pool.  BLAS is held to one thread meanwhile: its own
 threads would otherwise spin on the cores the chunks need.  A process that shares the
 machine with other workers (a worker of :mod:`hybridpm.engine`) caps the threads with
-:func:`set_max_threads`.
+:func:`set_max_threads`.  :func:`retain_freed_memory` keeps the memory of freed arrays for
+the next ones, for computations that free and allocate the same temporaries chunk after
+chunk.
 """
 
 from __future__ import annotations
 
+import ctypes
+import ctypes.util
 import os
+import sys
 from collections.abc import Callable, Iterator
 from concurrent.futures import ThreadPoolExecutor
 from contextlib import contextmanager
@@ -19,6 +24,10 @@ from threadpoolctl import ThreadpoolController
 _POOL: ThreadPoolExecutor | None = None
 _BLAS: ThreadpoolController | None = None
 _MAX_THREADS: int | None = None
+_RETAINED = False
+#: glibc's mallopt parameters and the values of :func:`retain_freed_memory` (bytes).
+_M_TRIM_THRESHOLD, _M_MMAP_THRESHOLD = -1, -3
+_TRIM_BYTES, _MMAP_BYTES = 1 << 30, 1 << 26
 
 
 def set_max_threads(count: int | None) -> None:
@@ -85,3 +94,30 @@ def for_chunks(work: Callable[[slice], None], n: int, chunk: int) -> None:
     with _controller().limit(limits=1, user_api="blas"):
         for future in [_pool().submit(work, s) for s in slices]:
             future.result()
+
+
+def retain_freed_memory() -> bool:
+    """Keep freed memory in this process for reuse instead of returning it to the system.
+
+    glibc hands arrays above 128 KB out as fresh pages and returns freed ones (dask's
+    workers even trim at 64 KB), so a chunked numpy computation that frees and allocates
+    the same temporaries chunk after chunk takes a page fault for every 4 KB it touches:
+    about a third of the time of the design evaluation measured on this project's machine.
+    Here arrays up to 64 MB come from the heap and up to 1 GB of freed heap is kept, so
+    the process holds on to its peak working set.  Once per process; False where the C
+    library is not glibc (the setting is then the system's).
+    """
+    global _RETAINED
+    if _RETAINED:
+        return True
+    if not sys.platform.startswith("linux"):
+        return False
+    try:
+        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6")
+        mallopt = libc.mallopt
+    except (OSError, AttributeError):
+        return False
+    _RETAINED = bool(mallopt(_M_MMAP_THRESHOLD, _MMAP_BYTES)) and bool(
+        mallopt(_M_TRIM_THRESHOLD, _TRIM_BYTES)
+    )
+    return _RETAINED

@@ -21,22 +21,40 @@ class LimitBounds:
 
     :meth:`stacked` gives the limits of several designs at once, with a design axis before
     the pose axis, for :func:`lengths_ok` and :func:`angles_ok` on leg components of shape
-    (6, D, n) (:func:`hybridpm.analysis.interference.leg_components_from`).
+    (6, D, n) (:func:`hybridpm.analysis.interference.leg_components_from`);
+    :meth:`from_arrays` the same from the limits as arrays (no ``Design`` objects), and
+    :meth:`take` the limits of chosen designs, one per column of components (6, K).
     """
 
     def __init__(self, design: Design, leg_radius: float):
-        self._fill([design], np.array([leg_radius], dtype=float), single=True)
+        self._fill(limit_arrays([design]), np.array([leg_radius], dtype=float), single=True)
 
     @classmethod
     def stacked(cls, designs: list[Design], leg_radii) -> LimitBounds:
         """The limits of ``designs`` (D of them) with leg radii (D,) as arrays (..., D, 1)."""
+        return cls.from_arrays(limit_arrays(list(designs)), leg_radii)
+
+    @classmethod
+    def from_arrays(cls, limits: dict, leg_radii) -> LimitBounds:
+        """:meth:`stacked` from the arrays of :func:`limit_arrays` (D designs)."""
         out = cls.__new__(cls)
-        out._fill(list(designs), np.asarray(leg_radii, dtype=float), single=False)
+        out._fill(limits, np.asarray(leg_radii, dtype=float), single=False)
         return out
 
-    def _fill(self, designs: list[Design], radii: np.ndarray, single: bool) -> None:
-        data = [d.derived for d in designs]
+    def take(self, rows: np.ndarray, stacked: bool = False) -> LimitBounds:
+        """The limits of the stacked designs ``rows`` (K,): one per column of components
+        (6, K), or (``stacked``) stacked again, for components (6, K, n)."""
+        pick = (Ellipsis, rows, slice(None)) if stacked else (Ellipsis, rows, 0)
+        out = LimitBounds.__new__(LimitBounds)
+        for name, value in vars(self).items():
+            if isinstance(value, np.ndarray):
+                value = value[pick]
+            elif isinstance(value, tuple):
+                value = tuple(None if c is None else c[pick] for c in value)
+            setattr(out, name, value)
+        return out
 
+    def _fill(self, limits: dict, radii: np.ndarray, single: bool) -> None:
         def legs(values: np.ndarray):  # (k, D) per leg and design
             return values[:, 0, None] if single else values[:, :, None]
 
@@ -51,29 +69,46 @@ class LimitBounds:
                 for c in range(3)
             )
 
-        offsets = np.array([x.offsets for x in data]).T  # (6, D)
-        pistons, passive = (
-            np.array([getattr(d, n) for d in designs]) for n in ("piston_range", "leg_length_range")
-        )
-        lo, hi = np.empty((6, len(designs))), np.empty((6, len(designs)))
+        offsets = limits["offsets"].T  # (6, D)
+        pistons, passive = limits["piston_range"], limits["leg_length_range"]
+        count = len(pistons)
+        lo, hi = np.empty((6, count)), np.empty((6, count))
         # A piston reading is its length plus the offset.
         lo[PISTON_LEGS] = np.maximum(pistons[:, 0] - offsets[3:], 0.0)
         hi[PISTON_LEGS] = pistons[:, 1] - offsets[3:]
         lo[MOTOR_LEGS], hi[MOTOR_LEGS] = passive[:, 0], passive[:, 1]
         self.len2_lo, self.len2_hi = legs(lo**2), legs(np.maximum(hi, 0.0) ** 2)
         # a24 in [lo, hi] <=> cos(hi) |d| <= d . u <= cos(lo) |d|.
-        ujoint = np.array([d.ujoint_range for d in designs])
+        ujoint = limits["ujoint_range"]
         self.cos_u_lo, self.cos_u_hi = each(np.cos(ujoint[:, 1])), each(np.cos(ujoint[:, 0]))
-        self.cos_cone = each(np.cos([d.sphere_cone for d in designs]))
-        self.axes = columns(np.stack([x.joint_axes for x in data], axis=1))
+        self.cos_cone = each(np.cos(limits["sphere_cone"]))
+        self.axes = columns(np.swapaxes(limits["joint_axes"], 0, 1))
         m = MOTOR_LEGS
-        self.tangent = columns(np.stack([x.tangents[m] for x in data], axis=1))
-        self.normal = columns(np.stack([x.normals[m] for x in data], axis=1))
-        self.motor_offsets = legs(offsets[:3]) if any(x.has_offsets for x in data) else None
-        motor = np.array([d.motor_range for d in designs])
+        self.tangent = columns(np.swapaxes(limits["tangents"][:, m], 0, 1))
+        self.normal = columns(np.swapaxes(limits["normals"][:, m], 0, 1))
+        self.motor_offsets = legs(offsets[:3]) if np.any(offsets != 0.0) else None
+        motor = limits["motor_range"]
         self.motor_lo, self.motor_hi = each(motor[:, 0]), each(motor[:, 1])
         self.motor_free = bool(np.all((motor[:, 0] <= -math.pi) & (motor[:, 1] >= math.pi)))
         self.contact2 = each((2.0 * radii) ** 2)
+
+
+# The fields of a design that limit_arrays reads, besides its leg frames.
+_LIMIT_FIELDS = ("piston_range", "leg_length_range", "ujoint_range", "sphere_cone", "motor_range")
+
+
+def limit_arrays(designs: list[Design]) -> dict:
+    """The limits of D designs as arrays: ranges (D, 2), ``sphere_cone`` (D,), actuator
+    ``offsets`` (D, 6) and the leg frames ``joint_axes``, ``tangents``, ``normals`` (D, 6, 3)
+    (the input of :meth:`LimitBounds.from_arrays`)."""
+    data = [d.derived for d in designs]
+    out = {
+        name: np.array([getattr(d, name) for d in designs], dtype=float) for name in _LIMIT_FIELDS
+    }
+    out["offsets"] = np.array([x.offsets for x in data])
+    for name in ("joint_axes", "tangents", "normals"):
+        out[name] = np.array([getattr(x, name) for x in data])
+    return out
 
 
 def _columns_of(directions: np.ndarray) -> tuple:
@@ -84,7 +119,7 @@ def _columns_of(directions: np.ndarray) -> tuple:
     )
 
 
-def _dot(components: tuple, columns: tuple):
+def column_dot(components: tuple, columns: tuple):
     """Sum of component x column over the non-zero columns of :func:`_columns_of`."""
     total = 0.0
     for comp, col in zip(components, columns, strict=True):
@@ -100,14 +135,14 @@ def lengths_ok(lim: LimitBounds, len2: np.ndarray) -> np.ndarray:
 def angles_ok(lim: LimitBounds, dx, dy, dz, len2, normal) -> np.ndarray:
     """Lean U-joint, spherical-joint and motor checks on leg components (6, m)."""
     length = np.sqrt(len2)
-    axial = _dot((dx, dy, dz), lim.axes)
+    axial = column_dot((dx, dy, dz), lim.axes)
     bad = axial < lim.cos_u_lo * length
     bad |= axial > lim.cos_u_hi * length
     along = dx * normal[0] + dy * normal[1] + dz * normal[2]
     bad |= along < lim.cos_cone * length
     if not lim.motor_free:
         m = (dx[MOTOR_LEGS], dy[MOTOR_LEGS], dz[MOTOR_LEGS])
-        theta = np.arctan2(_dot(m, lim.normal), _dot(m, lim.tangent))
+        theta = np.arctan2(column_dot(m, lim.normal), column_dot(m, lim.tangent))
         if lim.motor_offsets is not None:
             theta = wrap_reading(theta + lim.motor_offsets)
         bad[MOTOR_LEGS] |= (theta < lim.motor_lo) | (theta > lim.motor_hi)

@@ -24,7 +24,7 @@ import numpy as np
 
 from ..engine import Cancelled, CancelToken, Engine
 from ..model.design import Design
-from .batch import Prepared, evaluate_batch, prepare
+from .batch import Prepared, evaluate_vectors, prepare
 from .check import REQUIREMENTS, DesignCheck
 from .objectives import OBJECTIVES
 from .task import Task
@@ -178,17 +178,13 @@ def evaluate_block(block: np.ndarray, prepared: Prepared) -> tuple[np.ndarray, n
     n = len(block)
     F = np.full((n, len(objectives)), UNEVALUATED)
     G = np.zeros((n, len(CONSTRAINTS)))
-    designs, rows = [], []
-    for i, x in enumerate(block):
-        try:
-            designs.append(task.design(x))
-            rows.append(i)
-        except ValueError:
-            G[i, -1] = _invalidity(task, x)
-    if not designs:
-        return F, G
     fast = [o.fast for o in objectives if o.fast is not None]
-    result = evaluate_batch(designs, prepared, fast)
+    valid, result = evaluate_vectors(block, prepared, fast)
+    for i in np.flatnonzero(~valid):
+        G[i, -1] = _invalidity(task, block[i])
+    if result is None:
+        return F, G
+    rows = np.flatnonzero(valid)
     G[rows, :-1] = result.violations
     reachable = result.violations[:, 0] == 0
     for k, objective in enumerate(objectives):
@@ -197,8 +193,10 @@ def evaluate_block(block: np.ndarray, prepared: Prepared) -> tuple[np.ndarray, n
         else:
             values = np.array(
                 [
-                    objective.reference(DesignCheck(d, task))[0] if ok else np.nan
-                    for d, ok in zip(designs, reachable, strict=True)
+                    objective.reference(DesignCheck(task.design(block[i]), task))[0]
+                    if ok
+                    else np.nan
+                    for i, ok in zip(rows, reachable, strict=True)
                 ]
             )
         F[rows, k] = np.where(np.isfinite(values), objective.sign * values, UNEVALUATED)
