@@ -37,6 +37,8 @@ from .parallel import set_max_threads
 MAX_LOCAL_WORKERS = 256
 #: Seconds between two looks at the cancellation token while batches run.
 POLL_SECONDS = 0.05
+#: Shared arguments kept on the workers for later maps (the most recent ones).
+SHARED_KEPT = 4
 
 
 class Cancelled(Exception):
@@ -90,6 +92,7 @@ class Engine:
         if scheduler is not None and workers is not None:
             raise ValueError("give either scheduler or workers, not both")
         self._client = self._cluster = None
+        self._sent: dict = {}  # id -> (object, its future on the workers), newest last
         self.address: str | None = None
         if scheduler is None:
             count = (os.cpu_count() or 1) if workers is None else _workers_arg(workers)
@@ -154,7 +157,9 @@ class Engine:
             One task per batch: give a worker enough work to outweigh the round trip
             (milliseconds), e.g. a block of designs rather than one.
         *shared : objects
-            Arguments common to every batch, sent to each worker once.
+            Arguments common to every batch, sent to each worker once and kept there
+            for the next maps with the same object (a search's prepared task, sent once
+            for all its generations): they must not change between maps.
         progress : callable(done, total), optional
             Called after each finished batch (from the calling thread).
         cancel : object with ``is_set()``, optional
@@ -181,7 +186,7 @@ class Engine:
 
     def _distributed(self, fn, batches, shared, progress, cancel) -> list:
         client = self._client
-        sent = [client.scatter(s, broadcast=True, hash=False) for s in shared]
+        sent = [self._scattered(s) for s in shared]
         futures = [client.submit(_run_in_worker, fn, b, *sent, pure=False) for b in batches]
         finished: queue.SimpleQueue = queue.SimpleQueue()
         for i, future in enumerate(futures):
@@ -205,8 +210,20 @@ class Engine:
             raise
         return results
 
+    def _scattered(self, value: Any):
+        """The future of ``value`` on every worker, scattered on its first use."""
+        key = id(value)
+        kept = self._sent.pop(key, None)
+        if kept is None or kept[0] is not value:
+            kept = (value, self._client.scatter(value, broadcast=True, hash=False))
+        self._sent[key] = kept
+        while len(self._sent) > SHARED_KEPT:
+            del self._sent[next(iter(self._sent))]
+        return kept[1]
+
     def close(self) -> None:
         """Disconnect; a local cluster stops."""
+        self._sent.clear()
         if self._client is not None:
             self._client.close()
             self._client = None

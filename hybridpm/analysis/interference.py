@@ -104,33 +104,41 @@ def pair_gaps_from(base: tuple, planar: bool, d: tuple, len2: np.ndarray):
     against components (6, D, n) of D designs.  With ``planar`` (every B_v in z = 0),
     r = B_i - B_j has no z part.
     """
-    dx, dy, dz = d
-    bx, by, bz = base
     inv = 1.0 / len2
     for i in range(5):
-        j = slice(i + 1, 6)
-        rx, ry = bx[i] - bx[j], by[i] - by[j]
-        b = dx[i] * dx[j]
-        b += dy[i] * dy[j]
-        b += dz[i] * dz[j]
-        c = dx[i] * rx
-        c += dy[i] * ry
-        f = dx[j] * rx
-        f += dy[j] * ry
-        r2 = rx * rx + ry * ry
-        if not planar:
-            rz = bz[i] - bz[j]
-            c += dz[i] * rz
-            f += dz[j] * rz
-            r2 = r2 + rz * rz
-        s, t = closest_parameters(b, c, f, len2[i], len2[j], inv[i], inv[j])
-        # The expanded square |r + s d1 - t d2|^2: cheaper than the gap vector, and its
-        # rounding (about 1e-16 of the squared leg length) is far below any leg radius.
-        gap2 = len2[i] * s * s
-        gap2 += len2[j] * t * t
-        gap2 += 2.0 * (s * c - t * f - s * t * b)
-        gap2 += r2
-        yield gap2
+        yield pair_gaps_of(base, planar, d, len2, i, slice(i + 1, 6), inv)
+
+
+def pair_gaps_of(base: tuple, planar: bool, d: tuple, len2: np.ndarray, i, j, inv=None):
+    """Squared distances between legs ``i`` and ``j`` (leg indices, slices or index arrays
+    into the leg axis of :func:`pair_gaps_from`'s arguments), broadcast like ``d[0][i]``
+    and ``d[0][j]``; ``inv`` is 1 / len2 when at hand."""
+    dx, dy, dz = d
+    bx, by, bz = base
+    if inv is None:
+        inv = 1.0 / len2
+    rx, ry = bx[i] - bx[j], by[i] - by[j]
+    b = dx[i] * dx[j]
+    b += dy[i] * dy[j]
+    b += dz[i] * dz[j]
+    c = dx[i] * rx
+    c += dy[i] * ry
+    f = dx[j] * rx
+    f += dy[j] * ry
+    r2 = rx * rx + ry * ry
+    if not planar:
+        rz = bz[i] - bz[j]
+        c += dz[i] * rz
+        f += dz[j] * rz
+        r2 = r2 + rz * rz
+    s, t = closest_parameters(b, c, f, len2[i], len2[j], inv[i], inv[j])
+    # The expanded square |r + s d1 - t d2|^2: cheaper than the gap vector, and its
+    # rounding (about 1e-16 of the squared leg length) is far below any leg radius.
+    gap2 = len2[i] * s * s
+    gap2 += len2[j] * t * t
+    gap2 += 2.0 * (s * c - t * f - s * t * b)
+    gap2 += r2
+    return gap2
 
 
 def leg_clearances(design: Design, poses) -> np.ndarray:

@@ -241,6 +241,9 @@ class _Evaluation:
             _columns(arrays.platform, ACTUATOR_LEGS),
             _columns(arrays.base, ACTUATOR_LEGS),
         )
+        # p_v of every (leg, design) as the rows of one matrix (6 D, 3), actuator order.
+        self.P = np.ascontiguousarray(arrays.platform[:, ACTUATOR_LEGS].transpose(1, 0, 2))
+        self.P = self.P.reshape(-1, 3)
         self.leg_base = _columns(arrays.base, slice(None))
         self.leg_platform = _columns(arrays.platform, slice(None))
         self.e1 = _columns(arrays.tangents, MOTOR_LEGS, skip_zero=True)
@@ -283,36 +286,54 @@ class _Evaluation:
     def _proofs(self, measures) -> np.ndarray:
         """(D, G) reachability proved for whole pose groups (:mod:`.proofs`); also, when
         only a required minimum matters, the groups whose conditioning is proved (kept in
-        ``measures``)."""
-        prepared = self.prepared
-        centers = prepared.groups.centers
+        ``measures``).  The (design, group) pairs are laid out flat, K = G D of them, so
+        that every operation runs over one long axis."""
+        prepared, groups = self.prepared, self.prepared.groups
+        centers = groups.centers
+        count, size = len(self.arrays), len(centers)
+        di, gi = np.tile(np.arange(count), size), np.repeat(np.arange(size), count)
+
+        def flat(x: np.ndarray) -> np.ndarray:  # (k, D, G) -> (k, K), pair g D + d
+            return np.ascontiguousarray(x.transpose(0, 2, 1)).reshape(len(x), -1)
+
         arm, d, len2 = self._legs(centers)
-        z = tuple(prepared.rotation[k, 2, centers] for k in range(3))
+        arm, d, len2 = tuple(flat(x) for x in arm), tuple(flat(x) for x in d), flat(len2)
         proved, rho = proved_groups(
-            self.arrays.limits, self.leg_base, self.leg_platform, self.arrays.planar,
-            tuple(x[_LEG_ORDER] for x in d), z, prepared.groups,
-        )  # fmt: skip
+            self.arrays.limits.take(di),
+            tuple(c[:, di, 0] for c in self.leg_base),
+            tuple(c[:, di, 0] for c in self.leg_platform),
+            self.arrays.planar,
+            tuple(x[_LEG_ORDER] for x in d),
+            tuple(prepared.rotation[k, 2, centers][gi] for k in range(3)),
+            groups.rotation[gi],
+            groups.translation[gi],
+        )
         if measures is not None and measures.certified is not None:
-            center = Chunk(arm, d, len2, self.e1, self.e2, self.L)
-            norm_p = np.sqrt(sum(c * c for c in self.p))
-            near = proved_near(
-                center, norm_p, rho[ACTUATOR_LEGS], prepared.groups.rotation, measures.required
+            e1, e2 = (
+                tuple(None if c is None else c[:, None, di, 0] for c in e)
+                for e in (self.e1, self.e2)
             )
-            measures.certified = near.reshape(proved.shape)
-        return proved
+            center = Chunk(
+                tuple(x[:, None] for x in arm), tuple(x[:, None] for x in d), len2[:, None],
+                e1, e2, self.L[di].T,
+            )  # fmt: skip
+            norm_p = np.sqrt(sum(c * c for c in self.p))[:, None, di, 0]
+            spread = groups.rotation[gi]
+            near = proved_near(
+                center, norm_p, rho[ACTUATOR_LEGS][:, None], spread, measures.required
+            )
+            measures.certified = near.reshape(size, count).T
+        return proved.reshape(size, count).T
 
     def _legs(self, poses) -> tuple:
         """R p, the leg vectors (three (6, D, n), actuator order) and their squared lengths
-        at ``poses`` (a slice or indices), computed as :func:`hybridpm.analysis.
-        interference.leg_components_from` does."""
+        at ``poses`` (a slice or indices); R p as one matrix product per row of R."""
         R, t = self.prepared.rotation[:, :, poses], self.prepared.position[:, poses]
-        px, py, pz = self.p
+        count = len(self.arrays)
+        used = 2 if self.arrays.flat else 3
         arm, d = [], []
         for k in range(3):
-            a = px * R[k, 0]
-            a += py * R[k, 1]
-            if not self.arrays.flat:
-                a += pz * R[k, 2]
+            a = (self.P[:, :used] @ R[k, :used]).reshape(6, count, -1)
             arm.append(a)
             x = a - self.b[k]
             x += t[k]
@@ -321,6 +342,20 @@ class _Evaluation:
         len2 += d[1] * d[1]
         len2 += d[2] * d[2]
         return tuple(arm), tuple(d), len2
+
+    def _core_legs(self, di: np.ndarray, poses: np.ndarray) -> tuple:
+        """Leg components (6, K), leg order, of pairs (design di, pose), computed exactly as
+        :func:`hybridpm.analysis.interference.leg_components_from` does (so the lean
+        checks on them give the core's verdicts bit for bit)."""
+        R, t = self.prepared.rotation[:, :, poses], self.prepared.position[:, poses]
+        px, py, pz = (c[:, di, 0] for c in self.leg_platform)
+        out = []
+        for k in range(3):
+            comp = px * R[k, 0] + py * R[k, 1]
+            if not self.arrays.flat:
+                comp = comp + pz * R[k, 2]
+            out.append((comp - self.leg_base[k][:, di, 0]) + t[k])
+        return tuple(out)
 
     def _reachable(self, d: tuple, len2: np.ndarray, sl: slice, proved: np.ndarray) -> np.ndarray:
         """(D, n) verdicts of :func:`hybridpm.analysis.reachable.reachable_mask`, given the
@@ -332,8 +367,8 @@ class _Evaluation:
         lim, rotation = self.arrays.limits, self.prepared.rotation
         idx = np.flatnonzero(~proved)
         di, ni = np.divmod(idx, n)
-        comps = tuple(x.reshape(6, -1)[:, idx][_LEG_ORDER] for x in d)
-        l2 = len2.reshape(6, -1)[:, idx][_LEG_ORDER]
+        comps = self._core_legs(di, ni + sl.start)
+        l2 = comps[0] * comps[0] + comps[1] * comps[1] + comps[2] * comps[2]
         picked = lim.take(di)
         good = lengths_ok(picked, l2)
         normal = tuple(rotation[k, 2, sl][ni] for k in range(3))

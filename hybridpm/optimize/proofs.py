@@ -23,17 +23,18 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..analysis.interference import pair_gaps_from
+from ..analysis.interference import LEG_PAIRS, pair_gaps_of
 from ..analysis.reachable import column_dot
 from ..model.legs import MOTOR_LEGS
 from ..model.pose import wrap_reading
 
 #: Poses per group: small enough that a trajectory's group is a short arc.
-GROUP = 16
+GROUP = 32
 #: Rounding margin, relative to the lengths compared (float64 rounding is about 1e-16).
 _MARGIN = 1e-9
 #: Rounding margin of the motor angles (rad).
 _ANGLE_MARGIN = 1e-9
+_FIRST, _SECOND = (np.array(legs) for legs in zip(*LEG_PAIRS, strict=True))
 
 
 @dataclass(frozen=True)
@@ -74,16 +75,17 @@ class PoseGroups:
 
 
 def proved_groups(
-    lim, base: tuple, platform: tuple, planar: bool, d: tuple, z: tuple, groups: PoseGroups
+    lim, base: tuple, platform: tuple, planar: bool, d: tuple, z: tuple, eps_r, eps_t
 ) -> tuple[np.ndarray, np.ndarray]:
-    """(D, G) True where the whole group is reachable for the design, and the radii rho
-    (6, D, G) of the balls that hold each leg vector over its group (leg order).
+    """(K,) True where the whole group is reachable for the design, for K (design, group)
+    pairs, and the radii rho (6, K) of the balls that hold each leg vector over its group.
 
-    ``lim`` the stacked LimitBounds of the D designs; ``base``, ``platform`` the x, y, z of
-    B_v and p_v as columns (6, D, 1), leg order; ``d`` the leg components at the group
-    centres (6, D, G), leg order; ``z`` the platform normals R_c[:, 2] there (three (G,)).
+    Every argument is given per pair, legs first in leg order: ``lim`` the LimitBounds of
+    the pairs' designs (:meth:`LimitBounds.take`), ``base``, ``platform`` the x, y, z of B_v
+    and p_v (6, K), ``d`` the leg components at the group centres (6, K), ``z`` the
+    platform normals R_c[:, 2] there (three (K,)), ``eps_r``, ``eps_t`` (K,) the groups'
+    spreads (:class:`PoseGroups`).
     """
-    eps_r, eps_t = groups.rotation, groups.translation
     norm_p = np.sqrt(platform[0] ** 2 + platform[1] ** 2 + platform[2] ** 2)
     norm_b = np.sqrt(base[0] ** 2 + base[1] ** 2 + base[2] ** 2)
     len2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
@@ -110,8 +112,7 @@ def proved_groups(
         ok[MOTOR_LEGS] &= theta + spread <= lim.motor_hi
     proved = np.all(ok, axis=0)
     if np.any(lim.contact2 > 0.0):
-        contact = np.sqrt(lim.contact2)
-        for i, gap2 in enumerate(pair_gaps_from(base, planar, d, len2)):
-            room = np.sqrt(np.maximum(gap2, 0.0)) - rho[i] - rho[i + 1 :]
-            proved &= np.all(room >= contact * (1.0 + _MARGIN), axis=0)
+        gap2 = pair_gaps_of(base, planar, d, len2, _FIRST, _SECOND)
+        room = np.sqrt(np.maximum(gap2, 0.0)) - rho[_FIRST] - rho[_SECOND]
+        proved &= np.all(room >= np.sqrt(lim.contact2) * (1.0 + _MARGIN), axis=0)
     return proved, rho

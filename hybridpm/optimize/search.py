@@ -24,6 +24,7 @@ import numpy as np
 
 from ..engine import Cancelled, CancelToken, Engine
 from ..model.design import Design
+from ..parallel import retain_freed_memory
 from .batch import Prepared, evaluate_vectors, prepare
 from .check import REQUIREMENTS, DesignCheck
 from .objectives import OBJECTIVES
@@ -173,6 +174,8 @@ class OptimizationResult:
 def evaluate_block(block: np.ndarray, prepared: Prepared) -> tuple[np.ndarray, np.ndarray]:
     """Objectives F (n, n_obj), minimised, and constraints G (n, n_con) of a block of
     variable vectors (n, n_var): the function the engine maps over blocks."""
+    # The evaluation frees and allocates the same temporaries block after block.
+    retain_freed_memory()
     task = prepared.task
     objectives = [OBJECTIVES[name] for name in task.objectives]
     n = len(block)
