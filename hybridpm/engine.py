@@ -19,8 +19,8 @@ script that starts an engine other than the serial one must therefore keep its t
 work under ``if __name__ == "__main__":`` (otherwise every worker would run the script
 again; dask then reports "Nanny failed to start"), and the mapped function must live in an
 importable module, not in ``__main__`` or a notebook cell.  Inside a worker the chunk
-threads of :mod:`hybridpm.parallel` are capped at one, since the workers already fill the
-cores.
+threads of :mod:`hybridpm.parallel` and BLAS are held to one thread, since the workers
+already fill the cores.
 """
 
 from __future__ import annotations
@@ -31,7 +31,7 @@ import queue
 from collections.abc import Callable, Sequence
 from typing import Any, Protocol
 
-from .parallel import set_max_threads
+from .parallel import one_thread_per_process
 
 #: Most worker processes of a local cluster.
 MAX_LOCAL_WORKERS = 256
@@ -56,7 +56,7 @@ Progress = Callable[[int, int], None]
 
 
 def _run_in_worker(fn: Callable, batch: Any, *shared: Any) -> Any:
-    set_max_threads(1)
+    one_thread_per_process()
     return fn(batch, *shared)
 
 

@@ -25,6 +25,7 @@ _POOL: ThreadPoolExecutor | None = None
 _BLAS: ThreadpoolController | None = None
 _MAX_THREADS: int | None = None
 _RETAINED = False
+_BLAS_HELD = None  # the limiter that holds BLAS to one thread in this process
 #: glibc's mallopt parameters and the values of :func:`retain_freed_memory` (bytes).
 _M_TRIM_THRESHOLD, _M_MMAP_THRESHOLD = -1, -3
 _TRIM_BYTES, _MMAP_BYTES = 1 << 30, 1 << 26
@@ -39,6 +40,17 @@ def set_max_threads(count: int | None) -> None:
         _POOL.shutdown(wait=False)
         _POOL = None
     _MAX_THREADS = count
+
+
+def one_thread_per_process() -> None:
+    """Chunk threads and BLAS held to one thread in this process, from now on: for a
+    worker process of a cluster whose workers already fill the cores (dask's nanny sets
+    the BLAS environment variables for the workers it starts; a worker started without one
+    does not)."""
+    global _BLAS_HELD
+    set_max_threads(1)
+    if _BLAS_HELD is None:
+        _BLAS_HELD = _controller().limit(limits=1, user_api="blas")
 
 
 def _threads() -> int:

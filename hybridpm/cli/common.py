@@ -151,6 +151,8 @@ def tool_from(args: argparse.Namespace) -> ToolFrame | None:
     if args.tool is None and args.pivot is None:
         return None
     return ToolFrame.from_display(args.tool, args.pivot)
+
+
 def add_mass_arguments(parser: argparse.ArgumentParser, mass_default: float | None = None) -> None:
     """The length unit and the moving masses (``--mass`` required unless it has a default)."""
     add_length_unit_argument(parser)

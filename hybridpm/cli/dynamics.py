@@ -122,7 +122,6 @@ def parse_trajectory(spec: str, design, samples: int | None = None, length_unit:
         raise UsageError(str(exc)) from None
 
 
-
 def _run_dynamics(args) -> int:
 
     design = design_from(args)

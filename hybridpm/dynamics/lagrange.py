@@ -200,9 +200,7 @@ class Lagrangian:
             mdot_qdot += legs_mdot
             half_grad += legs_grad
         tau = np.einsum("nij,nj->ni", self.matrix(), qddot) + mdot_qdot - half_grad
-        tau += holding_from_state(
-            motion.design, self.massprops, motion.poses, motion.state, jx, jq
-        )
+        tau += holding_from_state(motion.design, self.massprops, motion.poses, motion.state, jx, jq)
         return tau, qdot, qddot
 
     def _leg_terms(self, t, qdot, dj_dq, jdot):

@@ -78,4 +78,6 @@ def newton_euler(
 ) -> np.ndarray:
     """Efforts (N, 6) by Newton-Euler of the platform and the leg bodies, mapped by J^T."""
     require_massprops(massprops)
-    return newton_euler_terms(MotionState(design, poses, twists, twist_rates, length_unit), massprops)[0]
+    return newton_euler_terms(
+        MotionState(design, poses, twists, twist_rates, length_unit), massprops
+    )[0]

@@ -54,12 +54,29 @@ def _ik_chunk(design: Design, poses: np.ndarray, out: np.ndarray) -> None:
     spsr = sp * sr
     # The rotation's entries in the order of the features; the third column only for
     # platform anchors off the plane z' = 0.
-    r00, r01, r10, r11, r20, r21 = cy * cp, cy * spsr - sy * cr, sy * cp, sy * spsr + cy * cr, -sp, cp * sr
+    r00, r01, r10, r11, r20, r21 = (
+        cy * cp,
+        cy * spsr - sy * cr,
+        sy * cp,
+        sy * spsr + cy * cr,
+        -sp,
+        cp * sr,
+    )
     if flat:
         basis[3:9] = (r00, r01, r10, r11, r20, r21)
     else:
         spcr = sp * cr
-        basis[3:12] = (r00, r01, cy * spcr + sy * sr, r10, r11, sy * spcr - cy * sr, r20, r21, cp * cr)
+        basis[3:12] = (
+            r00,
+            r01,
+            cy * spcr + sy * sr,
+            r10,
+            r11,
+            sy * spcr - cy * sr,
+            r20,
+            r21,
+            cp * cr,
+        )
     basis[-1] = 1.0
     legs = data.ik_weights @ basis
     out[:, :3] = np.arctan2(legs[1:6:2], legs[0:6:2]).T

@@ -147,7 +147,9 @@ def _recorded(path: str, design: Design, samples: int | None, length_unit):
     poses[:, :3] *= to_unit
     notes = []
     recorded = np.array([record.inner_radius, record.outer_radius, record.stroke]) * to_unit
-    given = recorded if design is None else [design.inner_radius, design.outer_radius, design.stroke]
+    given = (
+        recorded if design is None else [design.inner_radius, design.outer_radius, design.stroke]
+    )
     if not np.allclose(given, recorded, rtol=1e-9):
         notes.append(
             f"warning: {path} was recorded with radii {record.inner_radius:g}, "

@@ -106,8 +106,8 @@ class DerivedData:
             else np.array(g.platform_points)
         )
         axes = RADIAL_AXES if g is None or g.joint_axes is None else np.array(g.joint_axes)
-        offsets = np.zeros(6) if g is None or g.actuator_offsets is None else np.array(
-            g.actuator_offsets
+        offsets = (
+            np.zeros(6) if g is None or g.actuator_offsets is None else np.array(g.actuator_offsets)
         )
         tangents, normals = axis_frames(np.array(axes, dtype=float))
         flat = bool(np.all(platform[:, 2] == 0.0))

@@ -62,6 +62,13 @@ def cholesky(Q: np.ndarray, shift: np.ndarray | None = None):
     """
     L = np.empty_like(Q)
     inv = np.empty(Q.shape[1:])
+    with np.errstate(invalid="ignore", divide="ignore"):
+        _factor(Q, shift, L, inv)
+    ok = np.all((inv > 0.0) & (inv < np.inf), axis=0)
+    return L, inv, ok
+
+
+def _factor(Q: np.ndarray, shift, L: np.ndarray, inv: np.ndarray) -> None:
     for j in range(6):
         for i in range(j, 6):
             t = L[i, j]
@@ -77,8 +84,6 @@ def cholesky(Q: np.ndarray, shift: np.ndarray | None = None):
                 np.divide(1.0, t, out=inv[j])
             else:
                 t *= inv[j]
-    ok = np.all((inv > 0.0) & (inv < np.inf), axis=0)
-    return L, inv, ok
 
 
 def cho_solve(factor, x: np.ndarray) -> np.ndarray:

@@ -284,46 +284,13 @@ class _Evaluation:
             measures.finish(result, rows, np.flatnonzero(alive))
 
     def _proofs(self, measures) -> np.ndarray:
-        """(D, G) reachability proved for whole pose groups (:mod:`.proofs`); also, when
-        only a required minimum matters, the groups whose conditioning is proved (kept in
-        ``measures``).  The (design, group) pairs are laid out flat, K = G D of them, so
-        that every operation runs over one long axis."""
-        prepared, groups = self.prepared, self.prepared.groups
-        centers = groups.centers
-        count, size = len(self.arrays), len(centers)
-        di, gi = np.tile(np.arange(count), size), np.repeat(np.arange(size), count)
-
-        def flat(x: np.ndarray) -> np.ndarray:  # (k, D, G) -> (k, K), pair g D + d
-            return np.ascontiguousarray(x.transpose(0, 2, 1)).reshape(len(x), -1)
-
-        arm, d, len2 = self._legs(centers)
-        arm, d, len2 = tuple(flat(x) for x in arm), tuple(flat(x) for x in d), flat(len2)
-        proved, rho = proved_groups(
-            self.arrays.limits.take(di),
-            tuple(c[:, di, 0] for c in self.leg_base),
-            tuple(c[:, di, 0] for c in self.leg_platform),
-            self.arrays.planar,
-            tuple(x[_LEG_ORDER] for x in d),
-            tuple(prepared.rotation[k, 2, centers][gi] for k in range(3)),
-            groups.rotation[gi],
-            groups.translation[gi],
-        )
-        if measures is not None and measures.certified is not None:
-            e1, e2 = (
-                tuple(None if c is None else c[:, None, di, 0] for c in e)
-                for e in (self.e1, self.e2)
-            )
-            center = Chunk(
-                tuple(x[:, None] for x in arm), tuple(x[:, None] for x in d), len2[:, None],
-                e1, e2, self.L[di].T,
-            )  # fmt: skip
-            norm_p = np.sqrt(sum(c * c for c in self.p))[:, None, di, 0]
-            spread = groups.rotation[gi]
-            near = proved_near(
-                center, norm_p, rho[ACTUATOR_LEGS][:, None], spread, measures.required
-            )
-            measures.certified = near.reshape(size, count).T
-        return proved.reshape(size, count).T
+        """(D, G) reachability proved for whole pose groups; also, when only a required
+        minimum matters, the groups whose conditioning is proved (kept in ``measures``)."""
+        required = None if measures is None or measures.certified is None else measures.required
+        proved, near = prove_groups(self, required)
+        if near is not None:
+            measures.certified = near
+        return proved
 
     def _legs(self, poses) -> tuple:
         """R p, the leg vectors (three (6, D, n), actuator order) and their squared lengths
@@ -381,6 +348,52 @@ class _Evaluation:
             good &= clear | (picked.contact2 <= 0.0)
         ok.reshape(-1)[idx] = good
         return ok
+
+
+def group_proofs(arrays: DesignArrays, prepared: Prepared, required: float | None = None):
+    """What the pose groups (:mod:`.proofs`) prove for the designs ``arrays``: (D, G)
+    reachability of every pose of the group and, with ``required``, (D, G) conditioning
+    k >= required at every pose of the group (else None)."""
+    return prove_groups(_Evaluation(arrays, prepared, ()), required)
+
+
+def prove_groups(ev: _Evaluation, required: float | None):
+    """:func:`group_proofs` for the designs of ``evaluation``.  The (design, group) pairs
+    are laid out flat, K = G D of them, so that every operation runs over one long axis."""
+    prepared, groups = ev.prepared, ev.prepared.groups
+    centers = groups.centers
+    count, size = len(ev.arrays), len(centers)
+    di, gi = np.tile(np.arange(count), size), np.repeat(np.arange(size), count)
+
+    def flat(x: np.ndarray) -> np.ndarray:  # (k, D, G) -> (k, K), pair g D + d
+        return np.ascontiguousarray(x.transpose(0, 2, 1)).reshape(len(x), -1)
+
+    arm, d, len2 = ev._legs(centers)
+    arm, d, len2 = tuple(flat(x) for x in arm), tuple(flat(x) for x in d), flat(len2)
+    proved, rho = proved_groups(
+        ev.arrays.limits.take(di),
+        tuple(c[:, di, 0] for c in ev.leg_base),
+        tuple(c[:, di, 0] for c in ev.leg_platform),
+        ev.arrays.planar,
+        tuple(x[_LEG_ORDER] for x in d),
+        tuple(prepared.rotation[k, 2, centers][gi] for k in range(3)),
+        groups.rotation[gi],
+        groups.translation[gi],
+    )
+    near = None
+    if required is not None:
+        e1, e2 = (
+            tuple(None if c is None else c[:, None, di, 0] for c in e) for e in (ev.e1, ev.e2)
+        )
+        center = Chunk(
+            tuple(x[:, None] for x in arm), tuple(x[:, None] for x in d), len2[:, None],
+            e1, e2, ev.L[di].T,
+        )  # fmt: skip
+        norm_p = np.sqrt(sum(c * c for c in ev.p))[:, None, di, 0]
+        spread = groups.rotation[gi]
+        near = proved_near(center, norm_p, rho[ACTUATOR_LEGS][:, None], spread, required)
+        near = near.reshape(size, count).T
+    return proved.reshape(size, count).T, near
 
 
 def _columns(points: np.ndarray, legs, skip_zero: bool = False) -> tuple:

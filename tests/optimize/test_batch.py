@@ -7,7 +7,7 @@ import pytest
 from support import DEFAULT, perturbed
 
 from hybridpm.optimize import OBJECTIVES, DesignCheck, load_task
-from hybridpm.optimize.batch import MEASURES, evaluate_batch, prepare
+from hybridpm.optimize.batch import MEASURES, evaluate_batch, evaluate_vectors, prepare
 
 TASK = {
     "trajectory": "circle:300:2",
@@ -43,13 +43,26 @@ def _designs(task, count: int, seed: int):
     return out
 
 
+#: A dense trajectory: its pose groups prove reachability and conditioning (the other
+#: task's are mostly checked pose by pose).
+DENSE = {
+    **TASK,
+    "samples": 400,
+    "workspace": {"center": [0, 0, 2000], "size": 300, "points": 2},
+    "requirements": {"min_conditioning": 0.05, "max_torque": 2000},
+    "objectives": ["footprint", "peak_torque", "peak_force", "orientation_error"],
+}
+
+
+@pytest.mark.parametrize("spec", [TASK, DENSE], ids=["sparse", "dense"])
 @pytest.mark.parametrize("kind", ["thesis", "perturbed"])
-def test_batch_measures_and_violations_equal_the_core_functions(kind):
-    task = load_task(TASK)
+def test_batch_measures_and_violations_equal_the_core_functions(kind, spec):
+    task = load_task(spec)
+    measures = [OBJECTIVES[name].fast for name in task.objectives]
     designs = _designs(task, 24, 3)
     if kind == "perturbed":
         designs = [perturbed(d, seed) for seed, d in enumerate(designs)]
-    result = evaluate_batch(designs, prepare(task, MEASURES), MEASURES)
+    result = evaluate_batch(designs, prepare(task, measures), measures)
     compared = 0
     for i, design in enumerate(designs):
         check = DesignCheck(design, task)
@@ -60,7 +73,7 @@ def test_batch_measures_and_violations_equal_the_core_functions(kind):
         if reference["reachability"] > 0:
             assert result.first_unreachable[i] == np.argmax(~check.reachable)
             continue
-        for name in MEASURES:
+        for name in measures:
             value, pose = result.measures[name][0][i], result.measures[name][1][i]
             expected, _ = OBJECTIVES[name].reference(check)
             assert value == pytest.approx(expected, rel=1e-7), name
@@ -112,3 +125,17 @@ def test_conditioning_certificates_give_the_exact_minimum_over_many_poses():
                 check.inverse_condition.min(), rel=1e-9
             )
     assert reached >= 2
+
+
+def test_designs_from_variable_vectors_evaluate_as_design_objects():
+    task = load_task(TASK)
+    X = np.random.default_rng(9).uniform(*task.bounds, (30, 2))
+    prepared = prepare(task, MEASURES)
+    valid, from_vectors = evaluate_vectors(X, prepared, MEASURES)
+    designs = [task.design(x) for x in X[valid]]
+    from_designs = evaluate_batch(designs, prepared, MEASURES)
+    np.testing.assert_array_equal(from_vectors.violations, from_designs.violations)
+    np.testing.assert_array_equal(from_vectors.first_unreachable, from_designs.first_unreachable)
+    for name in MEASURES:
+        for a, b in zip(from_vectors.measures[name], from_designs.measures[name], strict=True):
+            np.testing.assert_array_equal(a, b, err_msg=name)

@@ -111,6 +111,15 @@ def test_map_keeps_the_order_reports_progress_and_cancels(where, local):
         engine.map(time.sleep, [0.5] * 4, cancel=stop)
 
 
+def test_shared_arguments_are_sent_once_and_never_stale(local):
+    first, second = np.arange(3.0), np.arange(3.0) + 10
+    for _ in range(2):  # the second map reuses what the first sent
+        assert [list(r) for r in local.map(np.add, [1.0, 2.0], first)] == [[1, 2, 3], [2, 3, 4]]
+    assert [list(r) for r in local.map(np.add, [1.0], second)] == [[11, 12, 13]]
+    for k in range(8):  # more shared arguments than the workers keep
+        assert list(local.map(np.add, [0.0], np.full(2, float(k)))[0]) == [k, k]
+
+
 def test_engine_arguments_are_checked():
     with pytest.raises(ValueError, match="either scheduler or workers"):
         Engine(workers=2, scheduler="tcp://127.0.0.1:1")

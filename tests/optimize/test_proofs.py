@@ -1,0 +1,64 @@
+"""The pose-group proofs (reachability, conditioning) against the core functions pose by
+pose: whatever a group proof claims holds at every pose of the group."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from support import perturbed
+
+from hybridpm.analysis.reachable import reachable_mask
+from hybridpm.kinematics.jacobian import conditioning
+from hybridpm.optimize import load_task
+from hybridpm.optimize.batch import group_proofs, prepare
+from hybridpm.optimize.designs import DesignArrays
+from hybridpm.optimize.proofs import GROUP
+
+#: A circle near the pistons' upper limit and tilts in a box: groups with room to spare,
+#: groups close to a limit and groups beyond it.
+TASK = {
+    "trajectory": "circle:400:2",
+    "home": [0, 0, 2600, 0, 0, 0],
+    "samples": 640,
+    "workspace": {"center": [0, 0, 2300], "size": 500, "points": 3, "tilt": 20},
+    "requirements": {"min_conditioning": 0.3},
+    "variables": {"inner_radius": [400, 1500], "outer_radius": [700, 2400]},
+    "fixed": {"stroke": 1900},
+    "objectives": ["footprint"],
+}
+
+
+@pytest.mark.parametrize("kind", ["thesis", "perturbed"])
+def test_what_a_group_proves_holds_at_every_pose_of_the_group(kind):
+    task = load_task(TASK)
+    rng = np.random.default_rng(8)
+    designs = []
+    for x in rng.uniform(*task.bounds, (30, 2)):
+        try:
+            designs.append(task.design(x))
+        except ValueError:
+            continue
+    if kind == "perturbed":
+        designs = [perturbed(d, seed) for seed, d in enumerate(designs)]
+    prepared = prepare(task, ["footprint"])
+    required = task.requirements.min_conditioning
+    reach, near = group_proofs(
+        DesignArrays.of_designs(designs, task.requirements), prepared, required
+    )
+    n = len(task.poses)
+    counts = {"reach": [0, 0], "near": [0, 0]}
+    for i, design in enumerate(designs):
+        ok = reachable_mask(task.requirements.checked_design(design), task.poses)
+        k = conditioning(design, task.poses)[0]
+        for g in range(reach.shape[1]):
+            rows = slice(g * GROUP, min((g + 1) * GROUP, n))
+            if reach[i, g]:
+                assert ok[rows].all(), (i, g)
+            if near[i, g]:
+                assert np.all(k[rows] >= required), (i, g)
+            counts["reach"][int(reach[i, g])] += 1
+            counts["near"][int(near[i, g])] += 1
+            counts.setdefault("reachable", [0, 0])[int(ok[rows].all())] += 1
+    # Both outcomes occur, and most truly reachable groups are proved.
+    assert min(counts["reach"]) > 0 and min(counts["near"]) > 0
+    assert counts["reach"][1] >= 0.5 * counts["reachable"][1]
