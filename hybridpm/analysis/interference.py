@@ -13,6 +13,8 @@ from ..model.pose import as_batch, rotation_matrix
 
 #: The 15 unordered pairs (i, j), i < j, of 0-based leg indices.
 LEG_PAIRS = tuple((i, j) for i in range(6) for j in range(i + 1, 6))
+#: The first and the second legs of the pairs of LEG_PAIRS, as index arrays (15,).
+PAIR_FIRST, PAIR_SECOND = (np.array(legs) for legs in zip(*LEG_PAIRS, strict=True))
 # Poses per chunk: the (6, chunk) temporaries stay in the L2 cache.
 CHUNK = 4096
 

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..analysis.interference import pair_gaps_from
+from ..analysis.interference import PAIR_FIRST, PAIR_SECOND, pair_gaps_of
 from ..analysis.reachable import angles_ok, lengths_ok
 from ..model.design import Design
 from ..model.legs import ACTUATOR_LEGS, MOTOR_LEGS
@@ -261,13 +261,13 @@ class _Evaluation:
         proved = self._proofs(measures)
         for start in range(0, n, step):
             sl = slice(start, min(start + step, n))
-            arm, d, len2 = self._legs(sl)
             groups = np.arange(sl.start, sl.stop) // GROUP
-            ok = self._reachable(d, len2, sl, proved[:, groups])
+            ok = self._reachable(sl, proved[:, groups])
             reach[:, sl] = ok
             alive &= ok.all(axis=1)
             if measures is None or not alive.any():
                 continue
+            arm, d, len2 = self._legs(sl)
             live = np.flatnonzero(alive)
             if live.size < count:
                 arm, d = (tuple(x[:, live] for x in v) for v in (arm, d))
@@ -324,29 +324,33 @@ class _Evaluation:
             out.append((comp - self.leg_base[k][:, di, 0]) + t[k])
         return tuple(out)
 
-    def _reachable(self, d: tuple, len2: np.ndarray, sl: slice, proved: np.ndarray) -> np.ndarray:
-        """(D, n) verdicts of :func:`hybridpm.analysis.reachable.reachable_mask`, given the
-        pairs ``proved`` (D, n) reachable by their groups."""
-        count, n = len2.shape[1:]
-        ok = np.ones((count, n), dtype=bool)
-        if proved.all():
-            return ok
-        lim, rotation = self.arrays.limits, self.prepared.rotation
+    def _reachable(self, sl: slice, proved: np.ndarray) -> np.ndarray:
+        """(D, n) verdicts of :func:`hybridpm.analysis.reachable.reachable_mask` at the
+        poses ``sl``, given the pairs ``proved`` (D, n) reachable by their groups.  The
+        other pairs are checked as the core checks them: leg lengths, then the joint
+        angles where the lengths fit, then interference where the joints do."""
+        ok = proved.copy()
         idx = np.flatnonzero(~proved)
-        di, ni = np.divmod(idx, n)
+        if idx.size == 0:
+            return ok
+        di, ni = np.divmod(idx, proved.shape[1])
         comps = self._core_legs(di, ni + sl.start)
         l2 = comps[0] * comps[0] + comps[1] * comps[1] + comps[2] * comps[2]
-        picked = lim.take(di)
-        good = lengths_ok(picked, l2)
-        normal = tuple(rotation[k, 2, sl][ni] for k in range(3))
-        good &= angles_ok(picked, *comps, l2, normal)
-        if np.any(picked.contact2 > 0.0):
+        lim = self.arrays.limits
+        keep = np.flatnonzero(lengths_ok(lim.take(di), l2))
+        comps, l2, di, ni, idx = (
+            tuple(c[:, keep] for c in comps), l2[:, keep], di[keep], ni[keep], idx[keep]
+        )
+        normal = tuple(self.prepared.rotation[k, 2, sl][ni] for k in range(3))
+        keep = np.flatnonzero(angles_ok(lim.take(di), *comps, l2, normal))
+        comps, l2, di, idx = tuple(c[:, keep] for c in comps), l2[:, keep], di[keep], idx[keep]
+        contact2 = lim.contact2[di, 0]
+        clear = contact2 <= 0.0
+        if not clear.all():
             base = tuple(c[:, di, 0] for c in self.leg_base)
-            clear = np.ones(idx.size, dtype=bool)
-            for gap2 in pair_gaps_from(base, self.arrays.planar, comps, l2):
-                clear &= np.min(gap2, axis=0) >= picked.contact2
-            good &= clear | (picked.contact2 <= 0.0)
-        ok.reshape(-1)[idx] = good
+            gap2 = pair_gaps_of(base, self.arrays.planar, comps, l2, PAIR_FIRST, PAIR_SECOND)
+            clear |= np.min(gap2, axis=0) >= contact2
+        ok.reshape(-1)[idx[clear]] = True
         return ok
 
 

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..analysis.interference import LEG_PAIRS, pair_gaps_of
+from ..analysis.interference import PAIR_FIRST, PAIR_SECOND, pair_gaps_of
 from ..analysis.reachable import column_dot
 from ..model.legs import MOTOR_LEGS
 from ..model.pose import wrap_reading
@@ -34,7 +34,6 @@ GROUP = 32
 _MARGIN = 1e-9
 #: Rounding margin of the motor angles (rad).
 _ANGLE_MARGIN = 1e-9
-_FIRST, _SECOND = (np.array(legs) for legs in zip(*LEG_PAIRS, strict=True))
 
 
 @dataclass(frozen=True)
@@ -112,7 +111,7 @@ def proved_groups(
         ok[MOTOR_LEGS] &= theta + spread <= lim.motor_hi
     proved = np.all(ok, axis=0)
     if np.any(lim.contact2 > 0.0):
-        gap2 = pair_gaps_of(base, planar, d, len2, _FIRST, _SECOND)
-        room = np.sqrt(np.maximum(gap2, 0.0)) - rho[_FIRST] - rho[_SECOND]
+        gap2 = pair_gaps_of(base, planar, d, len2, PAIR_FIRST, PAIR_SECOND)
+        room = np.sqrt(np.maximum(gap2, 0.0)) - rho[PAIR_FIRST] - rho[PAIR_SECOND]
         proved &= np.all(room >= np.sqrt(lim.contact2) * (1.0 + _MARGIN), axis=0)
     return proved, rho
