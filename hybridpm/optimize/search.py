@@ -32,6 +32,8 @@ from .task import Task
 
 #: Designs per block sent to a worker (fixed, so that results do not depend on the engine).
 BLOCK = 16
+#: Designs per block of the re-check of the returned designs (on the engine too).
+RECHECK_BLOCK = 4
 #: What stands for the objectives of a design that is not evaluated (pymoo needs numbers).
 UNEVALUATED = 1e30
 #: Names of the constraint columns: the requirements, then the design's validity.
@@ -249,7 +251,7 @@ def optimize(
     try:
         search = _Search(task, engine, progress, cancel, start)
         search.run()
-        return search.result(engine.workers, time.perf_counter() - start)
+        return search.result(engine.workers)
     finally:
         if own:
             engine.close()
@@ -341,7 +343,7 @@ class _Search:
             out[name] = float(sign * np.min(F[ok, k]))
         return out
 
-    def result(self, workers: int, seconds: float) -> OptimizationResult:
+    def result(self, workers: int) -> OptimizationResult:
         task = self.task
         if self.X:
             X, G = np.concatenate(self.X), np.concatenate(self.G)
@@ -354,10 +356,10 @@ class _Search:
         feasible = ~bad.any(axis=1)
         front, rejected = [], 0
         if self.opt is not None:
-            for x, g in zip(self.opt.get("X"), self.opt.get("G"), strict=True):
-                if np.any(g > 0):
-                    continue
-                checked = recheck(task.design(x), task)
+            chosen = self.opt.get("X")[np.all(self.opt.get("G") <= 0, axis=1)]
+            blocks = [chosen[s : s + RECHECK_BLOCK] for s in range(0, len(chosen), RECHECK_BLOCK)]
+            parts = self.engine.map(recheck_block, blocks, task)
+            for checked in (c for part in parts for c in part):
                 if checked.feasible:
                     front.append(checked)
                 else:
@@ -376,11 +378,17 @@ class _Search:
             feasible_fraction=float(np.mean(feasible)) if len(G) else 0.0,
             failures=failures,
             workers=workers,
-            seconds=seconds,
+            seconds=time.perf_counter() - self.start,
             cancelled=self.cancelled,
             rejected=rejected,
             least_violating=least,
         )
+
+
+def recheck_block(X: np.ndarray, task: Task) -> list:
+    """:func:`recheck` of the designs of variable vectors X (n, n_var), the function the
+    engine maps over the returned designs."""
+    return [recheck(task.design(x), task) for x in X]
 
 
 def recheck(design: Design, task: Task) -> FrontDesign:
