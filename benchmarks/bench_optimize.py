@@ -10,6 +10,7 @@ same run, is the re-check of one design with the ordinary core functions
 
 from __future__ import annotations
 
+import os
 import time
 from pathlib import Path
 
@@ -37,20 +38,32 @@ TASK = {
 DESIGNS = 256
 
 
+def _load() -> str:
+    one, five, fifteen = os.getloadavg()
+    return f"load average {one:.2f} (1 min), {five:.2f} (5 min), {fifteen:.2f} (15 min)"
+
+
 def main() -> None:
+    print(f"machine: {os.cpu_count()} cores, {_load()} (other work shares the cores)")
     task = load_task(TASK)
     prepared = prepare(task, ["footprint", "peak_torque", "peak_force"])
     rng = np.random.default_rng(1)
     X = rng.uniform(*task.bounds, (DESIGNS, 2))
     blocks = [X[s : s + BLOCK] for s in range(0, DESIGNS, BLOCK)]
     evaluate_block(blocks[0], prepared)  # warm-up
+    cpu = time.process_time()
     seconds = best_of(lambda: [evaluate_block(b, prepared) for b in blocks], repeat=3)
+    cpu = (time.process_time() - cpu) / 3
     serial = DESIGNS / seconds
     loop = best_of(lambda: [DesignCheck(task.design(x), task).violations() for x in X[:8]], 1)
     baseline = 8 / loop
     print(f"task: {len(task.poses)} poses with efforts, {DESIGNS} designs in blocks of {BLOCK}")
     print(f"baseline, core functions design by design: {baseline:,.0f} designs/s")
-    print(f"batch evaluation, 1 process: {serial:,.0f} designs/s (x{serial / baseline:.1f})")
+    print(
+        f"batch evaluation, 1 process: {serial:,.0f} designs/s (x{serial / baseline:.1f}); "
+        f"{DESIGNS / cpu:,.0f} designs per CPU second ({cpu / DESIGNS / len(task.poses) * 1e9:.0f}"
+        " ns per design and pose)"
+    )
     rates = {}
     for workers in (1, 2):
         with Engine(workers=workers) as engine:
@@ -74,6 +87,7 @@ def main() -> None:
         f"{result.workers} workers in {wall:.1f} s, cluster start included ({verdict} "
         f"{TARGET_EXAMPLE:.0f} s); front of {len(result.front)} designs"
     )
+    print(f"machine at the end: {_load()}")
 
 
 if __name__ == "__main__":
