@@ -244,6 +244,10 @@ class _Evaluation:
         # p_v of every (leg, design) as the rows of one matrix (6 D, 3), actuator order.
         self.P = np.ascontiguousarray(arrays.platform[:, ACTUATOR_LEGS].transpose(1, 0, 2))
         self.P = self.P.reshape(-1, 3)
+        used = 2 if arrays.flat else 3
+        base = arrays.base[:, ACTUATOR_LEGS].transpose(1, 0, 2).reshape(-1, 3)
+        ones = np.ones((len(base), 1))
+        self.PB = [np.hstack([self.P[:, :used], ones, -base[:, k : k + 1]]) for k in range(3)]
         self.leg_base = _columns(arrays.base, slice(None))
         self.leg_platform = _columns(arrays.platform, slice(None))
         self.e1 = _columns(arrays.tangents, MOTOR_LEGS, skip_zero=True)
@@ -267,7 +271,8 @@ class _Evaluation:
             alive &= ok.all(axis=1)
             if measures is None or not alive.any():
                 continue
-            arm, d, len2 = self._legs(sl)
+            arm, d = self._legs(sl)
+            len2 = _squares(d, slice(3, 6))
             live = np.flatnonzero(alive)
             if live.size < count:
                 arm, d = (tuple(x[:, live] for x in v) for v in (arm, d))
@@ -293,22 +298,17 @@ class _Evaluation:
         return proved
 
     def _legs(self, poses) -> tuple:
-        """R p, the leg vectors (three (6, D, n), actuator order) and their squared lengths
-        at ``poses`` (a slice or indices); R p as one matrix product per row of R."""
+        """R p and the leg vectors (three (6, D, n) each, actuator order) at ``poses`` (a
+        slice or indices), each component one matrix product: [p, 1, -B] [R_k; t_k; 1]."""
         R, t = self.prepared.rotation[:, :, poses], self.prepared.position[:, poses]
-        count = len(self.arrays)
         used = 2 if self.arrays.flat else 3
+        shape = (6, len(self.arrays), -1)
         arm, d = [], []
         for k in range(3):
-            a = (self.P[:, :used] @ R[k, :used]).reshape(6, count, -1)
-            arm.append(a)
-            x = a - self.b[k]
-            x += t[k]
-            d.append(x)
-        len2 = d[0] * d[0]
-        len2 += d[1] * d[1]
-        len2 += d[2] * d[2]
-        return tuple(arm), tuple(d), len2
+            arm.append((self.P[:, :used] @ R[k, :used]).reshape(shape))
+            rows = np.concatenate([R[k, :used], t[k][None], np.ones((1, t.shape[1]))])
+            d.append((self.PB[k] @ rows).reshape(shape))
+        return tuple(arm), tuple(d)
 
     def _core_legs(self, di: np.ndarray, poses: np.ndarray) -> tuple:
         """Leg components (6, K), leg order, of pairs (design di, pose), computed exactly as
@@ -372,8 +372,9 @@ def prove_groups(ev: _Evaluation, required: float | None):
     def flat(x: np.ndarray) -> np.ndarray:  # (k, D, G) -> (k, K), pair g D + d
         return np.ascontiguousarray(x.transpose(0, 2, 1)).reshape(len(x), -1)
 
-    arm, d, len2 = ev._legs(centers)
-    arm, d, len2 = tuple(flat(x) for x in arm), tuple(flat(x) for x in d), flat(len2)
+    arm, d = ev._legs(centers)
+    arm, d = tuple(flat(x) for x in arm), tuple(flat(x) for x in d)
+    len2 = _squares(d, slice(None))
     proved, rho = proved_groups(
         ev.arrays.limits.take(di),
         tuple(c[:, di, 0] for c in ev.leg_base),
@@ -390,7 +391,7 @@ def prove_groups(ev: _Evaluation, required: float | None):
             tuple(None if c is None else c[:, None, di, 0] for c in e) for e in (ev.e1, ev.e2)
         )
         center = Chunk(
-            tuple(x[:, None] for x in arm), tuple(x[:, None] for x in d), len2[:, None],
+            tuple(x[:, None] for x in arm), tuple(x[:, None] for x in d), len2[3:, None],
             e1, e2, ev.L[di].T,
         )  # fmt: skip
         norm_p = np.sqrt(sum(c * c for c in ev.p))[:, None, di, 0]
@@ -398,6 +399,14 @@ def prove_groups(ev: _Evaluation, required: float | None):
         near = proved_near(center, norm_p, rho[ACTUATOR_LEGS][:, None], spread, required)
         near = near.reshape(size, count).T
     return proved.reshape(size, count).T, near
+
+
+def _squares(d: tuple, legs: slice) -> np.ndarray:
+    """|d|^2 of the legs ``legs`` of leg components d."""
+    out = d[0][legs] * d[0][legs]
+    out += d[1][legs] * d[1][legs]
+    out += d[2][legs] * d[2][legs]
+    return out
 
 
 def _columns(points: np.ndarray, legs, skip_zero: bool = False) -> tuple:

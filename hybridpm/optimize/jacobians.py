@@ -36,7 +36,7 @@ class Chunk:
     """H, Q and the Cholesky factor of Q for pairs (A designs, n poses), M = A n.
 
     ``arm`` and ``d`` are the rotated anchors R p and the leg vectors as three (6, A, n)
-    arrays in actuator order, ``len2`` (6, A, n) the squared leg lengths, ``e1``, ``e2``
+    arrays in actuator order, ``len2`` (3, A, n) the squared piston leg lengths, ``e1``, ``e2``
     the motor legs' frame columns (3, A, 1) (None for a zero component) and ``L`` (A, 1)
     the characteristic lengths.  ``H``, ``Q`` and the factor's L are (6, 6, M) arrays
     (:mod:`.algebra`).
@@ -55,7 +55,7 @@ class Chunk:
         for k, m in enumerate(_cross(arm_m, nu)):
             np.multiply(m, w, out=H[:3, 3 + k])
         dp, arm_p = tuple(x[3:] for x in d), tuple(x[3:] for x in arm)
-        inv_len = 1.0 / np.sqrt(len2[3:])
+        inv_len = 1.0 / np.sqrt(len2)
         for k in range(3):
             np.multiply(dp[k], inv_len, out=H[3:, k])
         inv_len /= L
