@@ -257,7 +257,7 @@ class _Evaluation:
     def run(self, result: BatchResult, rows: np.ndarray) -> None:
         prepared = self.prepared
         count, n = len(self.arrays), len(prepared.task.poses)
-        step = max(GROUP, CHUNK // count // GROUP * GROUP)
+        step = max(GROUP, CHUNK // count)
         reach = np.empty((count, n), dtype=bool)
         alive = np.ones(count, dtype=bool)
         wanted = prepared.needs or set(self.measures) - {"footprint"}
@@ -265,7 +265,7 @@ class _Evaluation:
         proved = self._proofs(measures)
         for start in range(0, n, step):
             sl = slice(start, min(start + step, n))
-            groups = np.arange(sl.start, sl.stop) // GROUP
+            groups = prepared.groups.of_pose[sl]
             ok = self._reachable(sl, proved[:, groups])
             reach[:, sl] = ok
             alive &= ok.all(axis=1)
@@ -339,7 +339,11 @@ class _Evaluation:
         lim = self.arrays.limits
         keep = np.flatnonzero(lengths_ok(lim.take(di), l2))
         comps, l2, di, ni, idx = (
-            tuple(c[:, keep] for c in comps), l2[:, keep], di[keep], ni[keep], idx[keep]
+            tuple(c[:, keep] for c in comps),
+            l2[:, keep],
+            di[keep],
+            ni[keep],
+            idx[keep],
         )
         normal = tuple(self.prepared.rotation[k, 2, sl][ni] for k in range(3))
         keep = np.flatnonzero(angles_ok(lim.take(di), *comps, l2, normal))
@@ -365,9 +369,13 @@ def prove_groups(ev: _Evaluation, required: float | None):
     """:func:`group_proofs` for the designs of ``evaluation``.  The (design, group) pairs
     are laid out flat, K = G D of them, so that every operation runs over one long axis."""
     prepared, groups = ev.prepared, ev.prepared.groups
-    centers = groups.centers
+    tried = np.flatnonzero(groups.tried)
+    centers = groups.centers[tried]
     count, size = len(ev.arrays), len(centers)
-    di, gi = np.tile(np.arange(count), size), np.repeat(np.arange(size), count)
+    if size == 0:
+        none = np.zeros((count, len(groups)), dtype=bool)
+        return none, None if required is None else none
+    di, gi = np.tile(np.arange(count), size), np.repeat(tried, count)
 
     def flat(x: np.ndarray) -> np.ndarray:  # (k, D, G) -> (k, K), pair g D + d
         return np.ascontiguousarray(x.transpose(0, 2, 1)).reshape(len(x), -1)
@@ -397,8 +405,17 @@ def prove_groups(ev: _Evaluation, required: float | None):
         norm_p = np.sqrt(sum(c * c for c in ev.p))[:, None, di, 0]
         spread = groups.rotation[gi]
         near = proved_near(center, norm_p, rho[ACTUATOR_LEGS][:, None], spread, required)
-        near = near.reshape(size, count).T
-    return proved.reshape(size, count).T, near
+        near = _widen(near, tried, len(groups))
+    return _widen(proved, tried, len(groups)), near
+
+
+def _widen(proved: np.ndarray, tried: np.ndarray, groups: int) -> np.ndarray:
+    """(D, G) from the flat proofs (K,) of the groups ``tried`` (pair g D + d); False for
+    the other groups."""
+    flat = proved.reshape(len(tried), -1)
+    out = np.zeros((flat.shape[1], groups), dtype=bool)
+    out[:, tried] = flat.T
+    return out
 
 
 def _squares(d: tuple, legs: slice) -> np.ndarray:

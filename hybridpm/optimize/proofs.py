@@ -28,8 +28,10 @@ from ..analysis.reachable import column_dot
 from ..model.legs import MOTOR_LEGS
 from ..model.pose import wrap_reading
 
-#: Poses per group: small enough that a trajectory's group is a short arc.
+#: Most poses per group.
 GROUP = 32
+#: Largest distance (mm) and rotation (rad) of a pose from its group's centre.
+SPREAD, SPREAD_ROTATION = 50.0, 0.05
 #: Rounding margin, relative to the lengths compared (float64 rounding is about 1e-16).
 _MARGIN = 1e-9
 #: Rounding margin of the motor angles (rad).
@@ -38,39 +40,76 @@ _ANGLE_MARGIN = 1e-9
 
 @dataclass(frozen=True)
 class PoseGroups:
-    """Consecutive slices of GROUP task poses, their centres and spreads.
+    """Consecutive task poses in groups, their centres and spreads.
+
+    Groups hold up to GROUP poses and are halved until no pose is further than SPREAD
+    (mm) or SPREAD_ROTATION (rad) from the centre: the finer the groups, the more they
+    prove.  Single poses are left to the pose-by-pose checks (``tried`` False).
 
     Attributes
     ----------
-    centers : array (G,) of int
-        The middle pose of each group.
+    starts, centers : arrays (G,) of int
+        The first and the middle pose of each group.
     rotation, translation : arrays (G,)
         max ||R_n - R_c||_2 and max |t_n - t_c| over the group (mm).
+    tried : array (G,) of bool
+        Groups of more than one pose.
+    of_pose : array (N,) of int
+        The group of every pose.
     """
 
+    starts: np.ndarray
     centers: np.ndarray
     rotation: np.ndarray
     translation: np.ndarray
+    tried: np.ndarray
+    of_pose: np.ndarray
 
     @classmethod
     def of(cls, R: np.ndarray, t: np.ndarray) -> PoseGroups:
         """The groups of poses with rotations R (N, 3, 3) and positions t (N, 3)."""
         n = len(t)
         starts = np.arange(0, n, GROUP)
-        stops = np.minimum(starts + GROUP, n)
-        centers = (starts + stops - 1) // 2
-        group = np.repeat(np.arange(len(starts)), stops - starts)
-        c = centers[group]
-        # ||R_n - R_c||_2 = 2 sin(phi / 2) = sqrt(3 - tr(R_c^T R_n)) for a rotation by phi.
-        tr = np.einsum("nij,nij->n", R[c], R)
-        spread = np.sqrt(np.maximum(3.0 - tr, 0.0)) + 1e-12
-        moved = np.linalg.norm(t - t[c], axis=1)
-        rotation = np.maximum.reduceat(spread, starts)
-        translation = np.maximum.reduceat(moved, starts)
-        return cls(centers, rotation, translation)
+        sizes = np.minimum(GROUP, n - starts)
+        done = []
+        while starts.size:
+            rotation, translation = _spreads(R, t, starts, sizes)
+            fine = (sizes == 1) | ((rotation <= SPREAD_ROTATION) & (translation <= SPREAD))
+            done.append((starts[fine], sizes[fine], rotation[fine], translation[fine]))
+            starts, sizes = starts[~fine], sizes[~fine]
+            half = sizes // 2
+            starts = np.concatenate([starts, starts + half])
+            sizes = np.concatenate([half, sizes - half])
+        starts, sizes, rotation, translation = (np.concatenate(x) for x in zip(*done, strict=True))
+        order = np.argsort(starts)
+        starts, sizes = starts[order], sizes[order]
+        return cls(
+            starts=starts,
+            centers=starts + (sizes - 1) // 2,
+            rotation=rotation[order],
+            translation=translation[order],
+            tried=sizes > 1,
+            of_pose=np.repeat(np.arange(len(starts)), sizes),
+        )
 
     def __len__(self) -> int:
         return len(self.centers)
+
+
+def _spreads(R: np.ndarray, t: np.ndarray, starts: np.ndarray, sizes: np.ndarray):
+    """max ||R_n - R_c||_2 and max |t_n - t_c| over the groups (starts, sizes)."""
+    order = np.argsort(starts)
+    starts, sizes = starts[order], sizes[order]
+    first = np.concatenate([[0], np.cumsum(sizes)[:-1]])
+    poses = np.repeat(starts - first, sizes) + np.arange(sizes.sum())
+    c = np.repeat(starts + (sizes - 1) // 2, sizes)
+    # ||R_n - R_c||_2 = 2 sin(phi / 2) = sqrt(3 - tr(R_c^T R_n)) for a rotation by phi.
+    tr = np.einsum("nij,nij->n", R[c], R[poses])
+    spread = np.sqrt(np.maximum(3.0 - tr, 0.0)) + 1e-12
+    moved = np.linalg.norm(t[poses] - t[c], axis=1)
+    back = np.empty_like(order)
+    back[order] = np.arange(len(order))
+    return np.maximum.reduceat(spread, first)[back], np.maximum.reduceat(moved, first)[back]
 
 
 def proved_groups(

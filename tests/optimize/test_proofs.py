@@ -12,7 +12,6 @@ from hybridpm.kinematics.jacobian import conditioning
 from hybridpm.optimize import load_task
 from hybridpm.optimize.batch import group_proofs, prepare
 from hybridpm.optimize.designs import DesignArrays
-from hybridpm.optimize.proofs import GROUP
 
 #: A circle near the pistons' upper limit and tilts in a box: groups with room to spare,
 #: groups close to a limit and groups beyond it.
@@ -45,20 +44,22 @@ def test_what_a_group_proves_holds_at_every_pose_of_the_group(kind):
     reach, near = group_proofs(
         DesignArrays.of_designs(designs, task.requirements), prepared, required
     )
-    n = len(task.poses)
     counts = {"reach": [0, 0], "near": [0, 0]}
     for i, design in enumerate(designs):
         ok = reachable_mask(task.requirements.checked_design(design), task.poses)
         k = conditioning(design, task.poses)[0]
         for g in range(reach.shape[1]):
-            rows = slice(g * GROUP, min((g + 1) * GROUP, n))
+            rows = prepared.groups.of_pose == g
             if reach[i, g]:
                 assert ok[rows].all(), (i, g)
             if near[i, g]:
                 assert np.all(k[rows] >= required), (i, g)
-            counts["reach"][int(reach[i, g])] += 1
-            counts["near"][int(near[i, g])] += 1
-            counts.setdefault("reachable", [0, 0])[int(ok[rows].all())] += 1
+            if prepared.groups.tried[g]:
+                counts["reach"][int(reach[i, g])] += 1
+                counts["near"][int(near[i, g])] += 1
+                counts.setdefault("reachable", [0, 0])[int(ok[rows].all())] += 1
+            else:  # single poses are left to the pose-by-pose checks
+                assert not reach[i, g] and not near[i, g]
     # Both outcomes occur, and most truly reachable groups are proved.
     assert min(counts["reach"]) > 0 and min(counts["near"]) > 0
     assert counts["reach"][1] >= 0.5 * counts["reachable"][1]
