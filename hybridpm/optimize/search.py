@@ -30,8 +30,9 @@ from .check import REQUIREMENTS, DesignCheck
 from .objectives import OBJECTIVES
 from .task import Task
 
-#: Designs per block sent to a worker (fixed, so that results do not depend on the engine).
-BLOCK = 16
+#: Designs per block sent to a worker (fixed, so that results do not depend on the engine;
+#: two blocks for the worked example's population of 48, one per worker).
+BLOCK = 24
 #: Designs per block of the re-check of the returned designs (on the engine too).
 RECHECK_BLOCK = 4
 #: What stands for the objectives of a design that is not evaluated (pymoo needs numbers).
@@ -358,7 +359,8 @@ class _Search:
         if self.opt is not None:
             chosen = self.opt.get("X")[np.all(self.opt.get("G") <= 0, axis=1)]
             blocks = [chosen[s : s + RECHECK_BLOCK] for s in range(0, len(chosen), RECHECK_BLOCK)]
-            parts = self.engine.map(recheck_block, blocks, task)
+            # The prepared task is on the workers already: nothing new to send.
+            parts = self.engine.map(recheck_block, blocks, self.prepared)
             for checked in (c for part in parts for c in part):
                 if checked.feasible:
                     front.append(checked)
@@ -385,9 +387,10 @@ class _Search:
         )
 
 
-def recheck_block(X: np.ndarray, task: Task) -> list:
-    """:func:`recheck` of the designs of variable vectors X (n, n_var), the function the
-    engine maps over the returned designs."""
+def recheck_block(X: np.ndarray, prepared: Prepared) -> list:
+    """:func:`recheck` of the designs of variable vectors X (n, n_var) against the
+    prepared task, the function the engine maps over the returned designs."""
+    task = prepared.task
     return [recheck(task.design(x), task) for x in X]
 
 
