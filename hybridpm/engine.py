@@ -99,16 +99,19 @@ class Engine:
             if count == 1:
                 return
         # dask.distributed takes about 1.5 s to import: only engines that use it pay that.
+        import dask
         from distributed import Client, LocalCluster
 
         if scheduler is None:
-            self._cluster = LocalCluster(
-                n_workers=count,
-                threads_per_worker=1,
-                processes=True,
-                dashboard_address=None,
-                silence_logs=logging.ERROR,
-            )
+            # The workers' stack sampler (every 10 ms) costs the batches several percent.
+            with dask.config.set({"distributed.worker.profile.enabled": False}):
+                self._cluster = LocalCluster(
+                    n_workers=count,
+                    threads_per_worker=1,
+                    processes=True,
+                    dashboard_address=None,
+                    silence_logs=logging.ERROR,
+                )
             scheduler = self._cluster.scheduler_address
         if not isinstance(scheduler, str) or not scheduler:
             raise ValueError(
