@@ -124,7 +124,11 @@ def column_dot(components: tuple, columns: tuple):
     total = 0.0
     for comp, col in zip(components, columns, strict=True):
         if col is not None:
-            total = total + comp * col
+            term = comp * col
+            if isinstance(total, float):
+                total = term
+            else:
+                total += term
     return total
 
 

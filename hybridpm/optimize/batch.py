@@ -443,9 +443,10 @@ class _Running:
         self.value, self.index = np.full(count, -np.inf), np.full(count, -1)
 
     def add(self, values: np.ndarray, offset: int, rows: np.ndarray) -> None:
-        values = np.where(np.isnan(values), np.inf, values)
+        # argmax finds the first NaN of a row, which then counts as infinite.
         best = values.argmax(axis=1)
         top = values[np.arange(len(values)), best]
+        top = np.where(np.isnan(top), np.inf, top)
         better = top > self.value[rows]
         self.value[rows[better]] = top[better]
         self.index[rows[better]] = best[better] + offset
@@ -495,11 +496,13 @@ class _Measures:
         if self.peaks:
             tau, rates = chunk.efforts(prepared, sl, "speeds" in needs)
             shape = (live.size, size)
-            for key, values in (("torque", tau[:3]), ("force", tau[3:])):
-                self.peaks[key].add(np.max(np.abs(values), axis=0).reshape(shape), sl.start, live)
+            sources = [(tau, ("torque", "force"))]
             if rates is not None:
-                for key, values in (("motor_speed", rates[:3]), ("piston_speed", rates[3:])):
-                    peak = np.max(np.abs(values), axis=0).reshape(shape)
+                sources.append((rates, ("motor_speed", "piston_speed")))
+            for values, (motors, pistons) in sources:
+                np.abs(values, out=values)
+                for key, rows in ((motors, slice(0, 3)), (pistons, slice(3, 6))):
+                    peak = np.max(values[rows], axis=0).reshape(shape)
                     self.peaks[key].add(peak, sl.start, live)
         if self.blocks:
             for block, values in zip(

@@ -48,7 +48,7 @@ class Chunk:
         dm, arm_m = tuple(x[:3] for x in d), tuple(x[:3] for x in arm)
         a, b = column_dot(dm, e2), column_dot(dm, e1)
         w = 1.0 / (a * a + b * b)
-        nu = tuple(_scaled(e2[k], b) - _scaled(e1[k], a) for k in range(3))
+        nu = tuple(_combined(b, e2[k], a, e1[k]) for k in range(3))
         Lw = L * w
         for k in range(3):
             np.multiply(nu[k], Lw, out=H[:3, k])
@@ -189,8 +189,15 @@ def prove_conditioning(Q: np.ndarray, required) -> np.ndarray:
     return ok
 
 
-def _scaled(column, factor):
-    return 0.0 if column is None else column * factor
+def _combined(b, e2, a, e1):
+    """b e2 - a e1 for frame columns that may be None (zero)."""
+    if e1 is None:
+        return 0.0 if e2 is None else b * e2
+    out = a * e1
+    if e2 is None:
+        return np.negative(out, out=out)
+    np.subtract(b * e2, out, out=out)
+    return out
 
 
 def _dot3(u: tuple, v: tuple):
