@@ -17,6 +17,8 @@ actuator speeds and accuracy, written out entry by entry (:mod:`.algebra`).
 
 from __future__ import annotations
 
+from functools import cached_property
+
 import numpy as np
 
 from ..analysis.reachable import column_dot
@@ -63,10 +65,14 @@ class Chunk:
             np.multiply(m, inv_len, out=H[3:, 3 + k])
         self.H = H.reshape(6, 6, -1)
         self.Q = gram(self.H)
-        self.factor = cholesky(self.Q)
         self.L = np.broadcast_to(L, shape).reshape(-1)
         # Kept for the actuator rates: leg vectors, arms, motor projections and frames.
         self.d, self.arm, self.ab, self.frame = d, arm, (a, b), (e1, e2)
+
+    @cached_property
+    def factor(self):
+        """The Cholesky factor of Q (:func:`~hybridpm.optimize.algebra.cholesky`)."""
+        return cholesky(self.Q)
 
     def proxy(self, idx: np.ndarray) -> np.ndarray:
         """An estimate of k^2 at pairs ``idx`` (the smallest Cholesky pivot over the
