@@ -24,13 +24,17 @@ import numpy as np
 
 from ..engine import Cancelled, CancelToken, Engine
 from ..model.design import Design
-from .batch import Prepared, evaluate_batch, prepare
+from ..parallel import retain_freed_memory
+from .batch import Prepared, evaluate_vectors, prepare
 from .check import REQUIREMENTS, DesignCheck
 from .objectives import OBJECTIVES
 from .task import Task
 
-#: Designs per block sent to a worker (fixed, so that results do not depend on the engine).
-BLOCK = 16
+#: Designs per block sent to a worker (fixed, so that results do not depend on the engine;
+#: two blocks for the worked example's population of 48, one per worker).
+BLOCK = 24
+#: Designs per block of the re-check of the returned designs (on the engine too).
+RECHECK_BLOCK = 4
 #: What stands for the objectives of a design that is not evaluated (pymoo needs numbers).
 UNEVALUATED = 1e30
 #: Names of the constraint columns: the requirements, then the design's validity.
@@ -173,22 +177,20 @@ class OptimizationResult:
 def evaluate_block(block: np.ndarray, prepared: Prepared) -> tuple[np.ndarray, np.ndarray]:
     """Objectives F (n, n_obj), minimised, and constraints G (n, n_con) of a block of
     variable vectors (n, n_var): the function the engine maps over blocks."""
+    # The evaluation frees and allocates the same temporaries block after block.
+    retain_freed_memory()
     task = prepared.task
     objectives = [OBJECTIVES[name] for name in task.objectives]
     n = len(block)
     F = np.full((n, len(objectives)), UNEVALUATED)
     G = np.zeros((n, len(CONSTRAINTS)))
-    designs, rows = [], []
-    for i, x in enumerate(block):
-        try:
-            designs.append(task.design(x))
-            rows.append(i)
-        except ValueError:
-            G[i, -1] = _invalidity(task, x)
-    if not designs:
-        return F, G
     fast = [o.fast for o in objectives if o.fast is not None]
-    result = evaluate_batch(designs, prepared, fast)
+    valid, result = evaluate_vectors(block, prepared, fast)
+    for i in np.flatnonzero(~valid):
+        G[i, -1] = _invalidity(task, block[i])
+    if result is None:
+        return F, G
+    rows = np.flatnonzero(valid)
     G[rows, :-1] = result.violations
     reachable = result.violations[:, 0] == 0
     for k, objective in enumerate(objectives):
@@ -197,8 +199,10 @@ def evaluate_block(block: np.ndarray, prepared: Prepared) -> tuple[np.ndarray, n
         else:
             values = np.array(
                 [
-                    objective.reference(DesignCheck(d, task))[0] if ok else np.nan
-                    for d, ok in zip(designs, reachable, strict=True)
+                    objective.reference(DesignCheck(task.design(block[i]), task))[0]
+                    if ok
+                    else np.nan
+                    for i, ok in zip(rows, reachable, strict=True)
                 ]
             )
         F[rows, k] = np.where(np.isfinite(values), objective.sign * values, UNEVALUATED)
@@ -248,7 +252,7 @@ def optimize(
     try:
         search = _Search(task, engine, progress, cancel, start)
         search.run()
-        return search.result(engine.workers, time.perf_counter() - start)
+        return search.result(engine.workers)
     finally:
         if own:
             engine.close()
@@ -340,7 +344,7 @@ class _Search:
             out[name] = float(sign * np.min(F[ok, k]))
         return out
 
-    def result(self, workers: int, seconds: float) -> OptimizationResult:
+    def result(self, workers: int) -> OptimizationResult:
         task = self.task
         if self.X:
             X, G = np.concatenate(self.X), np.concatenate(self.G)
@@ -353,10 +357,11 @@ class _Search:
         feasible = ~bad.any(axis=1)
         front, rejected = [], 0
         if self.opt is not None:
-            for x, g in zip(self.opt.get("X"), self.opt.get("G"), strict=True):
-                if np.any(g > 0):
-                    continue
-                checked = recheck(task.design(x), task)
+            chosen = self.opt.get("X")[np.all(self.opt.get("G") <= 0, axis=1)]
+            blocks = [chosen[s : s + RECHECK_BLOCK] for s in range(0, len(chosen), RECHECK_BLOCK)]
+            # The prepared task is on the workers already: nothing new to send.
+            parts = self.engine.map(recheck_block, blocks, self.prepared)
+            for checked in (c for part in parts for c in part):
                 if checked.feasible:
                     front.append(checked)
                 else:
@@ -375,11 +380,18 @@ class _Search:
             feasible_fraction=float(np.mean(feasible)) if len(G) else 0.0,
             failures=failures,
             workers=workers,
-            seconds=seconds,
+            seconds=time.perf_counter() - self.start,
             cancelled=self.cancelled,
             rejected=rejected,
             least_violating=least,
         )
+
+
+def recheck_block(X: np.ndarray, prepared: Prepared) -> list:
+    """:func:`recheck` of the designs of variable vectors X (n, n_var) against the
+    prepared task, the function the engine maps over the returned designs."""
+    task = prepared.task
+    return [recheck(task.design(x), task) for x in X]
 
 
 def recheck(design: Design, task: Task) -> FrontDesign:
