@@ -187,6 +187,13 @@
 
   const tabNamed = (name) =>
     [...document.querySelectorAll("[role=tab]")].find((t) => t.textContent.trim() === name);
+  // viser's tabs answer pointer events, not click().
+  const press = (tab) => {
+    for (const kind of ["pointerdown", "pointerup"]) {
+      const init = { bubbles: true, cancelable: true, button: 0, pointerType: "mouse", isPrimary: true };
+      tab.dispatchEvent(new PointerEvent(kind, init));
+    }
+  };
   function openTabs(params) {
     const names = [params.get("mode"), params.get("tab")].filter(Boolean);
     const next = () => {
@@ -194,7 +201,7 @@
       const tab = tabNamed(names[0]);
       if (tab === undefined) return;
       names.shift();
-      tab.click();
+      press(tab);
       setTimeout(next, 50);
     };
     next();

@@ -29,6 +29,7 @@ from .views.pose import PoseView
 from .views.readouts import ReadoutsView
 from .views.replay import ReplayView
 from .views.scene import SceneView
+from .views.share import ShareView
 from .views.simcharts import SimulationChartsView
 from .views.simulate import SimulateView
 from .views.simwatch import SimulationWatchView
@@ -97,7 +98,7 @@ MODES = (
     Mode("Data", viser.Icon.DATABASE, (FileView, ReplayView, TrajectoryView)),
     Mode("Help", viser.Icon.HELP, (HelpView,)),
 )
-BELOW = (LogView, ChannelView)
+BELOW = (ShareView, LogView, ChannelView)
 
 
 def build(ctx: Context) -> dict[type[View], View]:

@@ -17,7 +17,7 @@ from app.views.actuators import ActuatorsView
 from app.views.dynamics import DynamicsView
 from app.views.file import FileView
 from app.views.workspace import WorkspaceView
-from hybridpm import inverse_kinematics
+from hybridpm import Design, inverse_kinematics
 from hybridpm.io.ikd import IKDError, format_ikd, parse_ikd, read_ikd, sample_rows
 
 
@@ -296,6 +296,46 @@ def test_an_upload_over_the_cap_is_refused_before_the_server_holds_it(ui, app, t
     )
     assert max(held) == 0  # no byte of it was ever buffered
     assert session.state.replay is before
+
+
+def test_a_copied_link_opens_the_same_state_and_mode_in_a_second_page(ui, app, browser):
+    page, session = ui
+    session.state.set_design(Design(950.0, 1550.0, 2000.0))
+    session.state.set_pose([130.0, -60.0, 1750.0, 0.05, -0.08, 0.2])
+    session.state.settle()
+    open_tab(page, "Analyse")
+    open_tab(page, "Dynamics")
+    code = session.state.design, session.state.pose
+    wait_for(
+        lambda: page.evaluate("() => document.body.innerText.includes('Share code')"),
+        what="the share box",
+    )
+    page.get_by_role("button", name="Copy link", exact=True).click()
+    link = wait_for(lambda: page.evaluate("() => window.hybridpmLastLink"), what="the link")
+    assert "mode=Analyse" in link and "tab=Dynamics" in link
+    before = set(app.sessions)
+    other = browser.new_page()
+    try:
+        other.goto(link)
+        new = wait_for(lambda: set(app.sessions) - before, what="the second page's session")
+        opened = app.sessions[max(new)]
+        wait_for(
+            lambda: opened.state.design == code[0] and np.array_equal(opened.state.pose, code[1]),
+            what="the shared design and pose",
+        )
+        labels = [f"Motor {k}" for k in (1, 2, 3)] + [f"Piston {k}" for k in (1, 2, 3)]
+        wait_for(
+            lambda: [number_box(other, n).input_value() for n in labels]
+            == [number_box(page, n).input_value() for n in labels],
+            what="the same readouts",
+        )
+        selected = (
+            "() => [...document.querySelectorAll('[role=tab][aria-selected=true]')]"
+            ".filter(t => t.offsetParent !== null).map(t => t.textContent.trim()).join()"
+        )
+        wait_for(lambda: other.evaluate(selected) == "Analyse,Dynamics", what="the link's tabs")
+    finally:
+        other.close()
 
 
 def test_two_pages_are_independent_and_closing_frees_a_session(app, browser):

@@ -18,10 +18,12 @@ from app.views.log import LINES_SHOWN, LogView
 from app.views.pose import PoseView
 from app.views.readouts import ReadoutsView
 from app.views.scene import SceneView
+from app.views.share import ShareView
 from hybridpm import Design, inverse_kinematics
 from hybridpm.dynamics import MassProperties, inverse_dynamics
 from hybridpm.dynamics.statics import holding_efforts
 from hybridpm.io.ikd import parse_ikd
+from hybridpm.io.statecode import decode_state
 from hybridpm.kinematics.trajectory import from_samples
 from hybridpm.model.pose import platform_anchors
 
@@ -249,3 +251,17 @@ def test_the_demonstration_shows_the_moving_efforts(session):
     session.view(PoseView).sliders[0].value = 10.0
     session.state.settle()
     assert efforts.moving is None and "moving" not in efforts.table.content
+
+
+def test_the_share_code_holds_the_construction_and_the_settled_pose(session):
+    share, pose_view = session.view(ShareView), session.view(PoseView)
+    assert decode_state(share.code.value)[0] == DEFAULT
+    typed(session, session.view(ConstructionView).boxes["outer_radius"], 1600.0)
+    for slider, v in zip(pose_view.sliders, [120.0, 40.0, 1700.0, 3.0, 0.0, -8.0], strict=True):
+        slider.value = v
+    session.state.settle()
+    design, pose = decode_state(share.code.value)
+    assert design == session.state.design and design.outer_radius == 1600.0
+    np.testing.assert_array_equal(pose, session.state.pose)
+    share.copy.value = True  # what viser sets on a click: the copy is said in the log
+    assert any("Share link copied" in line for line in session.state.log)
