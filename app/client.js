@@ -10,6 +10,8 @@
 // 2. Keyboard shortcuts and the page's address reach the server through a hidden text box
 //    (CHANNEL): arrows nudge the pose, Space toggles the demonstration, Escape stops motion.
 // 3. "Copy link" copies the share link with the open mode and tab.
+// 4. A row of tabs that would wrap onto a second row drops its icons and narrows its tabs,
+//    so every mode and sub-tab stays on one row.
 (() => {
   const PAUSE_MS = 1000;
   const CHANNEL = "hybridpm-channel";
@@ -164,8 +166,6 @@
   }
 
   // ------------------------------------------------------------------ start and share
-  const HIDE = document.createElement("style");
-  document.head.appendChild(HIDE);
   let opened = false;
   const hideChannel = () => {
     const row = rowOf(CHANNEL);
@@ -180,9 +180,51 @@
       if (opened) openTabs(new URLSearchParams(location.search));
     }
   };
-  new MutationObserver(hideChannel).observe(document.documentElement, {
+  // ------------------------------------------------------------------ one row of tabs
+  // Steps tried in turn until the row fits: no icons, then a smaller type.
+  const COMPACT = "hybridpm-compact";
+  const TIGHT = "hybridpm-tight";
+  const sheet = document.createElement("style");
+  sheet.textContent =
+    `[role=tablist].${COMPACT} > [role=tab] { padding: 0 0.45em !important; }` +
+    `[role=tablist].${COMPACT} > [role=tab] svg { display: none; }` +
+    `[role=tablist].${TIGHT} { font-size: 0.78em !important; }` +
+    `[role=tablist].${TIGHT} > [role=tab] { padding: 0 0.35em !important; }`;
+  document.head.appendChild(sheet);
+  const wraps = (list) => {
+    const tabs = [...list.children].filter((t) => t.getAttribute("role") === "tab");
+    return tabs.some((t) => t.offsetTop !== tabs[0].offsetTop);
+  };
+  const fitTabs = () => {
+    for (const list of document.querySelectorAll("[role=tablist]")) {
+      if (list.offsetParent === null) continue;
+      for (const step of [COMPACT, TIGHT]) {
+        if (!list.classList.contains(step) && wraps(list)) list.classList.add(step);
+      }
+    }
+  };
+  let fitting = false;
+  const fitSoon = () => {
+    if (fitting) return;
+    fitting = true;
+    requestAnimationFrame(() => {
+      fitting = false;
+      fitTabs();
+    });
+  };
+  window.addEventListener("resize", () => {
+    for (const list of document.querySelectorAll(`.${COMPACT}`)) list.classList.remove(COMPACT, TIGHT);
+    fitSoon();
+  });
+
+  new MutationObserver(() => {
+    hideChannel();
+    fitSoon();
+  }).observe(document.documentElement, {
     childList: true,
     subtree: true,
+    attributes: true,
+    attributeFilter: ["aria-selected"],
   });
 
   const tabNamed = (name) =>

@@ -3,7 +3,7 @@
 Run by hand from the checkout: ``python benchmarks/bench_load.py [--changes N]``.  The app
 runs in its own process (``python -m app`` on a free port, 127.0.0.1); raw websocket clients
 (``tests/rawclient.py``, no browser) move the ``x`` slider and time the change until their
-``Piston 1`` readout shows it, as a person would see it.  Three cases:
+``Pistons`` readout shows it, as a person would see it.  Three cases:
 
 1. one client alone (the baseline of this run);
 2. 20 clients changing their poses at once;
@@ -33,7 +33,7 @@ from rawclient import AppClient  # noqa: E402
 
 TARGET_P95 = 0.150
 READY = ("Slider", "x")
-READOUT = ("Text", "Piston 1")
+READOUT = ("Text", "Pistons")
 
 
 def free_port() -> int:
@@ -69,7 +69,7 @@ def connect(port: int, n: int) -> list[AppClient]:
 
 
 def pose_changes(client: AppClient, count: int, rng: np.random.Generator) -> list[float]:
-    """Seconds from each ``x`` change sent until the Piston 1 readout changed."""
+    """Seconds from each ``x`` change sent until the Pistons readout changed."""
     latencies = []
     for _ in range(count):
         before = client.value(*READOUT)

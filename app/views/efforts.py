@@ -64,7 +64,7 @@ class EffortsView(View):
     """
 
     def build(self) -> None:
-        with self.gui.add_folder("Actuator efforts"):
+        with self.gui.add_folder("Actuator efforts", expand_by_default=False):
             self.table = self.gui.add_markdown("")
         self.holding: np.ndarray | None = None
         self.moving: np.ndarray | None = None

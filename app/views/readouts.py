@@ -1,14 +1,14 @@
-"""The readouts above the modes, always in sight: the actuator values with the reachability
-status (and, with a tool frame set, the tool's command and the pivot's position), and the
-singularity class with the conditioning bar and its warning."""
+"""The readouts above the modes, always in sight and compact (two lines of actuator values,
+one status line, one singularity line with its bar): the actuator values with the
+reachability status (and, with a tool frame set, the tool's command and the pivot's
+position), and the singularity class with the conditioning bar and its warning."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from hybridpm.model.legs import ACTUATOR_NAMES
 from hybridpm.model.toolframe import pivot_position
-from hybridpm.model.units import ACTUATOR_UNITS, actuators_to_display, pose_to_display
+from hybridpm.model.units import actuators_to_display, pose_to_display
 
 from ..state.pose import NEAR
 from .base import View
@@ -47,21 +47,27 @@ def status_text(reasons: list[str]) -> str:
     return "**Out of limits**: " + "; ".join(reasons)
 
 
+def values_text(values, unit: str) -> str:
+    """One readout line: legs' values with two decimals, then the unit."""
+    return ", ".join(f"{v:.2f}" for v in values) + f" {unit}"
+
+
 class ReadoutsView(View):
-    """``Motor 1``-``Motor 3`` (deg) and ``Piston 1``-``Piston 3`` (mm) with two decimals, the
-    reachability status, and the singularity readout."""
+    """``Motors`` 1-3 (deg) and ``Pistons`` 1-3 (mm) with two decimals, the reachability
+    status, and the singularity readout."""
 
     def build(self) -> None:
         gui = self.gui
         with gui.add_folder("Input parameters"):
             # Read-only text keeps the two decimals that a number box would drop.
-            self.values = [
-                gui.add_text(name, "", disabled=True, hint=unit)
-                for name, unit in zip(ACTUATOR_NAMES, ("degrees",) * 3 + ("mm",) * 3, strict=True)
-            ]
+            self.motors = gui.add_text(
+                "Motors", "", disabled=True, hint="Motor 1, 2, 3: angles in degrees"
+            )
+            self.pistons = gui.add_text(
+                "Pistons", "", disabled=True, hint="Piston 1, 2, 3: lengths in mm"
+            )
             self.status = gui.add_markdown("")
             self.tool_line = gui.add_markdown("", visible=False)
-        with gui.add_folder("Singularity"):
             self.singularity = gui.add_markdown("")
             self.bar = gui.add_progress_bar(0.0, color=GREEN)
             self.warning = gui.add_markdown("")
@@ -74,15 +80,14 @@ class ReadoutsView(View):
         """Write the readouts of the current pose; announce entering a singularity's
         neighbourhood (not when ``quietly``)."""
         ps = self.state.pose_state
-        for handle, value, unit in zip(
-            self.values, actuators_to_display(ps.actuators), ACTUATOR_UNITS, strict=True
-        ):
-            handle.value = f"{value:.2f} {unit}"
+        shown = actuators_to_display(ps.actuators)
+        self.motors.value = values_text(shown[:3], "deg")
+        self.pistons.value = values_text(shown[3:], "mm")
         self.status.content = status_text(ps.reasons)
         self.show_tool()
         ic = ps.inverse_condition
         self.singularity.content = (
-            f"**Class**: {ps.kind} &nbsp; **Inverse condition number**: {ic:.3f}"
+            f"**Singularity**: {ps.kind} &nbsp; **Inverse condition number**: {ic:.3f}"
         )
         self.bar.value = float(np.clip(100.0 * ic, 0.0, 100.0))
         self.bar.color = bar_color(ic)

@@ -137,7 +137,7 @@ class StiffnessReadoutView(View):
     and actuator stiffness change."""
 
     def build(self) -> None:
-        with self.gui.add_folder("Stiffness"):
+        with self.gui.add_folder("Stiffness", expand_by_default=False):
             self.text = self.gui.add_markdown("")
         for kind in ("settled", "load", "stiffness"):
             self.on(kind, lambda _: self.update())

@@ -48,8 +48,11 @@ def ui(shared):
 
 
 def readout(page, label: str) -> float:
-    """The number shown by a read-only actuator readout ("97.04 deg", "2177.32 mm")."""
-    return float(number_box(page, label).input_value().split()[0])
+    """The number that the read-only readouts show for ``label`` ("Motor 2", "Piston 3"):
+    its entry in the Motors or Pistons line ("90.00, 97.04, 90.00 deg")."""
+    kind, k = label.split()
+    line = number_box(page, kind + "s").input_value()
+    return float(line.split()[int(k) - 1].rstrip(","))
 
 
 def body(page) -> str:
@@ -323,7 +326,7 @@ def test_a_copied_link_opens_the_same_state_and_mode_in_a_second_page(ui, app, b
             lambda: opened.state.design == code[0] and np.array_equal(opened.state.pose, code[1]),
             what="the shared design and pose",
         )
-        labels = [f"Motor {k}" for k in (1, 2, 3)] + [f"Piston {k}" for k in (1, 2, 3)]
+        labels = ["Motors", "Pistons"]
         wait_for(
             lambda: [number_box(other, n).input_value() for n in labels]
             == [number_box(page, n).input_value() for n in labels],
@@ -336,6 +339,51 @@ def test_a_copied_link_opens_the_same_state_and_mode_in_a_second_page(ui, app, b
         wait_for(lambda: other.evaluate(selected) == "Analyse,Dynamics", what="the link's tabs")
     finally:
         other.close()
+
+
+#: For the mode shown: whether every row of tabs is one row, and where the mode's first
+#: control (for a mode of text, its title) is, below its tabs in the control panel.
+LAYOUT = """(text) => {
+  const lists = [...document.querySelectorAll("[role=tablist]")].filter((l) => l.offsetParent);
+  const tabsOf = (l) => [...l.children].filter((c) => c.getAttribute("role") === "tab");
+  const oneRow = lists.every((l) => tabsOf(l).every((t) => t.offsetTop === tabsOf(l)[0].offsetTop));
+  const panel = lists[0].getBoundingClientRect();
+  const below = lists[lists.length - 1].getBoundingClientRect().bottom;
+  const inPanel = (e) => {
+    const r = e.getBoundingClientRect();
+    return e.offsetParent && r.width > 0 && r.top >= below && r.left >= panel.left - 1
+      && r.right <= panel.right + 1;
+  };
+  const controls = "input:not([type=hidden]), button, [role=slider], textarea";
+  const first = [...document.querySelectorAll(text ? "h1, h2, h3" : controls)].find(inPanel);
+  return { oneRow, rows: lists.length, height: window.innerHeight,
+           bottom: first ? first.getBoundingClientRect().bottom : Infinity,
+           first: first ? first.outerHTML.slice(0, 60) : "none" };
+}"""
+
+
+def mode_layout(page, mode: str) -> dict:
+    """:data:`LAYOUT` of ``mode`` once it is shown with its tabs on one row each."""
+    tab = page.get_by_role("tab", name=mode, exact=True).first
+    tab.click()
+
+    def shown():
+        found = page.evaluate(LAYOUT, mode == "Help")
+        return tab.get_attribute("aria-selected") == "true" and found["oneRow"] and found
+
+    return wait_for(shown, what=f"the {mode} mode on one row of tabs")
+
+
+@pytest.mark.parametrize("size", [(1400, 900), (1024, 768)])
+def test_every_mode_shows_one_row_of_tabs_and_its_first_control_without_scrolling(ui, size):
+    page, session = ui
+    page.set_viewport_size({"width": size[0], "height": size[1]})
+    try:
+        for mode in ("Explore", "Analyse", "Simulate", "Design", "Data", "Help"):
+            layout = mode_layout(page, mode)
+            assert layout["bottom"] <= layout["height"], (mode, size, layout["first"])
+    finally:
+        page.set_viewport_size({"width": 1400, "height": 900})
 
 
 def test_two_pages_are_independent_and_closing_frees_a_session(app, browser):

@@ -10,6 +10,7 @@ from browser import wait_for
 from rawclient import AppClient
 
 from app.server import HybridApp
+from app.views.readouts import values_text
 from hybridpm import inverse_kinematics
 from hybridpm.model.units import pose_from_display
 
@@ -23,17 +24,17 @@ def crowd():
     app = HybridApp(port=0)
     clients = [AppClient(app.port) for _ in range(CLIENTS + DEMOS)]
     for c in clients:
-        assert c.wait(lambda c: c.value("Text", "Piston 1") and ("Slider", "x") in c.uuids, 60)
+        assert c.wait(lambda c: c.value("Text", "Pistons") and ("Slider", "x") in c.uuids, 60)
     yield app, clients
     for c in clients:
         c.close()
     app.stop()
 
 
-def piston_1(x: float, design) -> str:
-    """The Piston 1 readout of the pose at the reset height moved to ``x`` mm."""
+def pistons(x: float, design) -> str:
+    """The Pistons readout of the pose at the reset height moved to ``x`` mm."""
     pose = design.reset_pose + pose_from_display([x, 0, 0, 0, 0, 0])
-    return f"{inverse_kinematics(design, pose)[3]:.2f} mm"
+    return values_text(inverse_kinematics(design, pose)[3:], "mm")
 
 
 def test_every_change_shows_on_its_own_client_while_demonstrations_run(crowd):
@@ -52,9 +53,9 @@ def test_every_change_shows_on_its_own_client_while_demonstrations_run(crowd):
         # Each user's own x values, so a readout meant for another would be seen.
         for i in range(CHANGES):
             x = float(-300 + 97 * k + 7 * i)
-            expected = piston_1(x, design)
+            expected = pistons(x, design)
             client.set("Slider", "x", x)
-            if not client.wait(lambda c, e=expected: c.value("Text", "Piston 1") == e, 20):
+            if not client.wait(lambda c, e=expected: c.value("Text", "Pistons") == e, 20):
                 failures.append(f"client {k}: change {i} to x = {x} never showed")
                 return
 
@@ -70,5 +71,5 @@ def test_every_change_shows_on_its_own_client_while_demonstrations_run(crowd):
     final = sorted(round(float(s.state.pose[0]), 6) for s in app.sessions.values())
     for k in range(CLIENTS):
         assert float(-300 + 97 * k + 7 * (CHANGES - 1)) in final
-    rows = [c.value("Text", "Piston 1") for c in users]
+    rows = [c.value("Text", "Pistons") for c in users]
     assert len(set(rows)) == CLIENTS  # no readout leaked from one session to another

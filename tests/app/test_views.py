@@ -45,8 +45,9 @@ def test_slider_values_drive_the_readouts_and_the_scene(session):
     pose = np.array(values[:3] + [math.radians(v) for v in values[3:]])
     act = inverse_kinematics(DEFAULT, pose)
     np.testing.assert_allclose(session.state.pose, pose)
-    shown = np.concatenate([np.degrees(act[:3]), act[3:]])
-    assert [h.value.split()[0] for h in readouts.values] == [f"{v:.2f}" for v in shown]
+    motors = ", ".join(f"{v:.2f}" for v in np.degrees(act[:3]))
+    assert readouts.motors.value == motors + " deg"
+    assert readouts.pistons.value == ", ".join(f"{v:.2f}" for v in act[3:]) + " mm"
     A = platform_anchors(DEFAULT.platform_points, pose)
     np.testing.assert_allclose(mechanism.platform.position, pose[:3])
     # Each leg's rod runs along the leg, from where it starts to the anchor A_v, and the
@@ -88,7 +89,7 @@ def test_the_singularity_readout_names_the_class_and_warns_on_entering(session, 
     assert readouts.bar.color == "green" and readouts.warning.content == ""
     # Second kind: roll -30 deg at z = 500 puts anchor 1 on motor 1's radial axis.
     session.state.set_pose([0.0, 400.0, 500.0, math.radians(-30.0), 0.0, 0.0])
-    assert "Class**: second kind" in readouts.singularity.content
+    assert "Singularity**: second kind" in readouts.singularity.content
     assert readouts.bar.color == "red" and readouts.bar.value == pytest.approx(0.0, abs=1e-6)
     assert "at a singularity of the second kind" in readouts.warning.content
     assert any("Warning: The pose is at a singularity" in line for line in session.state.log)
