@@ -432,6 +432,7 @@ def test_the_demonstration_moves_the_platform_and_a_double_click_stops_it(ui):
 def test_the_analysis_tabs_draw_their_results(ui):
     page, session = ui
     open_tab(page, "Analyse")
+    open_tab(page, "Workspace")
     workspace = session.view(WorkspaceView)
     workspace.resolution.value = "24"
     page.get_by_role("button", name="Compute workspace").click()
