@@ -20,7 +20,6 @@ import viser
 from hybridpm import Design, quaternion
 from hybridpm.model import meshes
 from hybridpm.model.legs import ACTUATOR_LEGS, ACTUATOR_NAMES, MOTOR_LEGS
-from hybridpm.model.pose import platform_anchors
 from hybridpm.model.toolframe import ToolFrame
 
 from .base import View
@@ -110,18 +109,12 @@ class MechanismView:
         self.pivot.radius = 0.6 * s["ball"]
         closed = design.piston_range[0]
         B = design.base_points
-        #: Where each rod starts along its leg: a motor leg's sliding part at the U-joint,
-        #: a piston's rod inside its housing.
-        self.rod_start = np.where(_MOTOR, 0.0, 0.4 * closed)
-        self.rod_radius = np.where(_MOTOR, s["rod"], s["piston_rod"])
-        body_scale = np.stack(
-            [np.where(_MOTOR, 0.8, 1.0) * s["housing"]] * 2 + [np.full(6, 0.45 * closed)], axis=1
-        )
+        rest = meshes.leg_parts(design, design.reset_pose)
         rod, ball = meshes.unit_rod(), meshes.ball()
         up = np.tile([1.0, 0.0, 0.0, 0.0], (6, 1))
         self.bodies = self.scene.add_batched_meshes_simple(
             "/legs/bodies", rod.vertices, rod.faces, up, B,
-            batched_scales=body_scale, batched_colors=BODY_COLORS,
+            batched_scales=rest.body_scales, batched_colors=BODY_COLORS,
         )  # fmt: skip
         self.rods = self.scene.add_batched_meshes_simple(
             "/legs/rods", rod.vertices, rod.faces, up, B,
@@ -129,7 +122,7 @@ class MechanismView:
         )  # fmt: skip
         self.balls = self.scene.add_batched_meshes_simple(
             "/legs/balls", ball.vertices, ball.faces, up, B,
-            batched_scales=np.full(6, s["ball"]), batched_colors=BALL_COLORS,
+            batched_scales=rest.ball_scales, batched_colors=BALL_COLORS,
         )  # fmt: skip
         names = dict(zip(ACTUATOR_LEGS.tolist(), ACTUATOR_NAMES, strict=True))
         for v in range(6):
@@ -143,19 +136,12 @@ class MechanismView:
 
         ``bad_legs`` (6,) flags the legs whose actuator or joints are outside their limits.
         """
-        design = self.design
-        anchors = platform_anchors(design.platform_points, pose)
-        legs = anchors - design.base_points
-        lengths = np.linalg.norm(legs, axis=1)
-        units = legs / np.maximum(lengths, 1e-9)[:, None]
-        wxyz = meshes.quaternions_z_to(units)
-        self.bodies.batched_wxyzs = wxyz
-        self.rods.batched_wxyzs = wxyz
-        self.rods.batched_positions = design.base_points + self.rod_start[:, None] * units
-        self.rods.batched_scales = np.stack(
-            [self.rod_radius, self.rod_radius, np.maximum(lengths - self.rod_start, 1e-6)], axis=1
-        )
-        self.balls.batched_positions = anchors
+        parts = meshes.leg_parts(self.design, pose)
+        self.bodies.batched_wxyzs = parts.wxyz
+        self.rods.batched_wxyzs = parts.wxyz
+        self.rods.batched_positions = parts.rod_positions
+        self.rods.batched_scales = parts.rod_scales
+        self.balls.batched_positions = parts.ball_positions
         bad = np.asarray(bad_legs, dtype=bool)
         if not np.array_equal(bad, self.bad):
             self.bad = bad.copy()

@@ -6,11 +6,16 @@ from z = 0 to z = 1 with radius 1, so scale (r, r, L) makes a rod of radius r an
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 import trimesh
 
 from .design import Design
 from .legs import MOTOR_LEGS
+from .pose import platform_anchors
+
+_MOTOR = np.isin(np.arange(6), MOTOR_LEGS)
 
 
 def unit_rod(sections: int = 24) -> trimesh.Trimesh:
@@ -119,3 +124,48 @@ def quaternions_z_to(directions: np.ndarray) -> np.ndarray:
     q[flip] = [0.0, 1.0, 0.0, 0.0]
     norm[flip] = 1.0
     return q / norm[:, None]
+
+
+@dataclass(frozen=True)
+class LegParts:
+    """Where the moving parts of the six legs are at one pose (legs 1..6, design unit).
+
+    Each part is a unit shape (:func:`unit_rod` or :func:`ball`) placed at ``*_positions``
+    (6, 3), turned by ``wxyz`` (6, 4, +z along the leg) and scaled by ``*_scales`` (6, 3):
+    the body (a sleeve on a motor leg, a housing on a piston leg) at the U-joint, the rod
+    sliding along it up to the platform anchor, and the ball of the spherical joint.
+    """
+
+    wxyz: np.ndarray
+    body_positions: np.ndarray
+    body_scales: np.ndarray
+    rod_positions: np.ndarray
+    rod_scales: np.ndarray
+    ball_positions: np.ndarray
+    ball_scales: np.ndarray
+
+
+def leg_parts(design: Design, pose) -> LegParts:
+    """The leg parts of ``design`` at ``pose`` (6,) (design unit and radians)."""
+    s = sizes(design)
+    closed = design.piston_range[0]
+    base = design.base_points
+    anchors = platform_anchors(design.platform_points, np.asarray(pose, dtype=float))
+    legs = anchors - base
+    lengths = np.linalg.norm(legs, axis=1)
+    units = legs / np.maximum(lengths, 1e-9)[:, None]
+    # A motor leg's sliding part starts at the U-joint, a piston's rod inside its housing.
+    rod_start = np.where(_MOTOR, 0.0, 0.4 * closed)
+    rod_radius = np.where(_MOTOR, s["rod"], s["piston_rod"])
+    body_radius = np.where(_MOTOR, 0.8, 1.0) * s["housing"]
+    return LegParts(
+        wxyz=quaternions_z_to(units),
+        body_positions=base.copy(),
+        body_scales=np.stack([body_radius, body_radius, np.full(6, 0.45 * closed)], axis=1),
+        rod_positions=base + rod_start[:, None] * units,
+        rod_scales=np.stack(
+            [rod_radius, rod_radius, np.maximum(lengths - rod_start, 1e-6)], axis=1
+        ),
+        ball_positions=anchors,
+        ball_scales=np.full((6, 3), s["ball"]),
+    )
