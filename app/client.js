@@ -222,3 +222,28 @@
     true,
   );
 })();
+
+// 4. Pictures: viser's get_render draws the scene with a camera of its own whose clipping
+//    range is fixed at 0.01 .. 1000 scene units.  The scene is in mm, so a machine a metre
+//    or more across would be clipped away whole: that camera takes the view camera's range
+//    instead (the one the server sets for the design, see app/views/scene.py).
+(() => {
+  const CAPTURE_NEAR = 0.01;
+  const CAPTURE_FAR = 1000.0;
+  const patch = () => {
+    const view = window.__viserMutable?.camera;
+    if (!view) return false;
+    const proto = Object.getPrototypeOf(view);
+    const original = proto.updateProjectionMatrix;
+    proto.updateProjectionMatrix = function () {
+      const main = window.__viserMutable?.camera;
+      if (main && this !== main && this.near === CAPTURE_NEAR && this.far === CAPTURE_FAR) {
+        this.near = main.near;
+        this.far = main.far;
+      }
+      return original.call(this);
+    };
+    return true;
+  };
+  const timer = setInterval(() => patch() && clearInterval(timer), 100);
+})();
