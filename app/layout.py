@@ -25,6 +25,7 @@ from .views.file import FileView
 from .views.geometry import GeometryView
 from .views.help import HelpView
 from .views.log import LogView
+from .views.picture import AnimationView, PictureView
 from .views.pose import PoseView
 from .views.readouts import ReadoutsView
 from .views.replay import ReplayView
@@ -94,7 +95,16 @@ MODES = (
         (SimulateView, Tab("Watch", viser.Icon.EYE, (SimulationWatchView, SimulationChartsView))),
     ),
     Mode("Design", viser.Icon.TOPOLOGY_STAR_RING, (SynthesisView, DesignView)),
-    Mode("Data", viser.Icon.DATABASE, (FileView, ReplayView, TrajectoryView)),
+    Mode(
+        "Data",
+        viser.Icon.DATABASE,
+        (
+            FileView,
+            ReplayView,
+            TrajectoryView,
+            Tab("Picture", viser.Icon.PHOTO, (PictureView, AnimationView)),
+        ),
+    ),
     Mode("Help", viser.Icon.HELP, (HelpView,)),
 )
 BELOW = (LogView, ChannelView)

@@ -6,6 +6,9 @@ import contextlib
 from collections.abc import Callable
 from dataclasses import dataclass
 
+#: Seconds a render waits for the browser's frame (a hidden or stalled tab sends none).
+RENDER_TIMEOUT = 30.0
+
 
 @dataclass
 class Surface:
@@ -23,6 +26,12 @@ class Surface:
         Makes the browser save ``data`` (bytes) as ``name``.
     camera : object or None
         The client's camera, None when there is no client (tests).
+    render : callable(width, height) -> array, or None
+        The 3D view seen from the client's camera, rendered by the browser at ``width`` x
+        ``height`` px: (height, width, 4) uint8 RGBA, transparent where nothing is drawn.
+        It waits for the browser (call it off the session lock) and raises RuntimeError
+        for a tab that closed, TimeoutError after :data:`RENDER_TIMEOUT` s.  None when
+        there is no client (tests stub it).
     """
 
     gui: object
@@ -31,6 +40,7 @@ class Surface:
     notify: Callable[[str, str, str], None]
     download: Callable[[str, bytes], None]
     camera: object | None = None
+    render: Callable[[int, int], object] | None = None
 
     @classmethod
     def of_client(cls, client) -> Surface:
@@ -46,6 +56,9 @@ class Surface:
                 name, data, save_immediately=True
             ),
             camera=client.camera,
+            render=lambda width, height: client.get_render(
+                height, width, transport_format="png", timeout=RENDER_TIMEOUT
+            ),
         )
 
     @contextlib.contextmanager

@@ -16,7 +16,8 @@ class RunView(View):
     it gives :meth:`make_request` (the run of its inputs, with a ``label``; ValueError
     names a bad input) and ``_done(args, result)`` (which calls :meth:`_idle`), and may
     change :meth:`running_text` and :meth:`_on_progress`.  ``what`` names the run in the log
-    ("Simulation"), ``refusal`` is the status word of a refused one ("Not simulated").
+    ("Simulation"), ``refusal`` is the status word of a refused one ("Not simulated"),
+    ``run_label`` and ``run_icon`` name the *Run* button.
 
     Attributes
     ----------
@@ -26,13 +27,15 @@ class RunView(View):
 
     what = "Run"
     refusal = "Not run"
+    run_label = "Run"
+    run_icon = viser.Icon.PLAYER_PLAY
 
     def add_run_controls(self, compute, name: str) -> None:
         """Add ``run_button``, ``cancel_button``, ``progress``, ``status`` and the ``job``
         running ``compute(request, progress=...)``."""
         gui = self.gui
         self.request = None
-        self.run_button = gui.add_button("Run", icon=viser.Icon.PLAYER_PLAY)
+        self.run_button = gui.add_button(self.run_label, icon=self.run_icon)
         self.bind.on_click(self.run_button, self.run)
         self.cancel_button = gui.add_button("Cancel", icon=viser.Icon.PLAYER_STOP, disabled=True)
         self.bind.on_click(self.cancel_button, self.cancel)

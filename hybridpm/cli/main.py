@@ -16,6 +16,7 @@ from . import (
     kinematics,
     motion,
     optimize,
+    render,
     serve,
     simulate,
     stiffness,
@@ -37,6 +38,7 @@ REGISTRARS = [
     simulate.register,
     optimize.register,
     stiffness.register,
+    render.register,
 ]
 
 _EPILOG = """\
