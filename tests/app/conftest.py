@@ -60,17 +60,18 @@ def shared():
 @pytest.fixture
 def make_session(viser_server, scheduler, recorded, shared):
     """Makes sessions drawn on the server's own GUI and scene (no browser), sharing
-    ``shared`` as a server's sessions do (keywords go to :class:`Session`); all are closed
-    at the end."""
+    ``shared`` as a server's sessions do (``render`` stands in for the browser's render,
+    other keywords go to :class:`Session`); all are closed at the end."""
     made: list[Session] = []
 
-    def make(**options) -> Session:
+    def make(render=None, **options) -> Session:
         surface = Surface(
             viser_server.gui,
             viser_server.scene,
             viser_server.atomic,
             lambda title, text, color: recorded.notices.append((title, text, color)),
             lambda name, data: recorded.downloads.append((name, data)),
+            render=render,
         )
         made.append(Session(surface, scheduler, seed=0, shared=shared, **options))
         return made[-1]

@@ -16,7 +16,6 @@ from support import DEFAULT
 
 from app.session import Session
 from app.state.animation import DEMO_SEED
-from app.surface import Surface
 from app.views.picture import NOT_AVAILABLE, AnimationView, PictureView
 from hybridpm import inverse_kinematics
 from hybridpm.dynamics.simulate import Simulation
@@ -59,21 +58,11 @@ class StubBrowser:
 
 
 @pytest.fixture
-def studio(viser_server, scheduler, recorded, shared):
+def studio(make_session, recorded):
     """A session whose surface renders through a :class:`StubBrowser`."""
     browser = StubBrowser()
-    surface = Surface(
-        viser_server.gui,
-        viser_server.scene,
-        viser_server.atomic,
-        lambda title, text, color: recorded.notices.append((title, text, color)),
-        lambda name, data: recorded.downloads.append((name, data)),
-        render=browser,
-    )
-    session = Session(surface, scheduler, seed=0, shared=shared)
-    browser.session = session
-    yield session, browser, recorded
-    session.close()
+    browser.session = make_session(render=browser)
+    return browser.session, browser, recorded
 
 
 def press(button) -> None:
