@@ -19,6 +19,9 @@ motion keeps its speed and shape at a lower frame rate.  A user's change comes f
 one runs (:meth:`Scheduler.interactive`), frames wait (up to :data:`YIELD_LIMIT` s), so a
 server with many motions playing slows the motions, not the people.  Nothing here imports
 viser.
+
+Over 400 lines: the scheduler, its timed calls, jobs and players share one timer thread and
+one priority rule; apart, each would need the others' internals.
 """
 
 from __future__ import annotations

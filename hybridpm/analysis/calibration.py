@@ -16,6 +16,9 @@ are taken in :attr:`~.parameters.GeometryParameters.priority` order and a column
 nothing to the span of those before it (relative remainder below ``RANK_TOL``) is
 redundant: fixed at its reference value and named.  The rank, the condition number and the
 observability indices are those of the kept, scaled columns.
+
+Over 400 lines: the residuals, their weights, the identifiability analysis and the report
+use the same whitened Jacobian; one module keeps it built once.
 """
 
 from __future__ import annotations

@@ -15,6 +15,10 @@ evaluated in chunks that stay in the cache, pose chunk after pose chunk:
 
 Every value equals the core function's to rounding (the tests compare them on perturbed
 machines); the search re-checks the designs it returns with the core functions anyway.
+
+Over 400 lines: the chunked evaluation is one pipeline (leg vectors, reachability, measures,
+efforts) whose steps share the chunk's arrays; split, every step would pass a dozen of them
+on.
 """
 
 from __future__ import annotations

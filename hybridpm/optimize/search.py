@@ -11,6 +11,9 @@ Every design the search returns is re-checked against the task pose by pose with
 ordinary core functions (:class:`~hybridpm.optimize.check.DesignCheck`); its values are
 the re-check's.  Use :func:`optimize` from a background thread with ``progress`` and
 ``cancel`` (an object with ``is_set()``, e.g. a :class:`threading.Event`).
+
+Over 400 lines: the pymoo problem, the blocks sent to the engine and the re-check of the
+front are one search loop with one progress and cancellation path.
 """
 
 from __future__ import annotations
