@@ -1,15 +1,17 @@
 """Latency of one live forward-kinematics slider step in the app, server side.
 
-Run by hand from the checkout: ``PYTHONPATH=. python benchmarks/bench_app_fk.py``.  It
+Run by hand from the checkout: ``python benchmarks/bench_app_fk.py``.  It
 starts the app, connects a headless Chromium (so every update is really sent), and drives
 the session from Python: each step sets one actuator slider of the Actuators tab by a
 typical dragging increment (up to 1 degree or 10 mm), which runs the slider callback in the
-calling thread: :func:`hybridpm.tracking.live_step`, then ``Session.set_pose`` (inverse
-kinematics, limits, readouts, pose sliders, scene) and every pose hook (singularity readout,
-actuator sliders, history chart, the other panels').  The target is a median of 10 ms.
+calling thread: :func:`hybridpm.tracking.live_step`, then ``SessionState.set_pose`` with
+the actuator values it found (the pose state, and every view subscribed to "pose": readouts,
+pose sliders, scene, actuator sliders, history chart).  The target is a median of 7 ms.
 
 Baseline, measured in the same run and interleaved with the steps: the IK-only pose change
-``Session.set_pose`` to the same poses, as the demonstration and the pose sliders make it.
+``SessionState.set_pose`` to the same poses, as the demonstration and the pose sliders make
+it.  The settled analyses (efforts, stiffness, share code) run later on the timer thread and
+are timed apart (``SessionState.settle``).
 """
 
 from __future__ import annotations
@@ -21,16 +23,18 @@ import time
 
 import numpy as np
 
-sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "tests"))
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+sys.path[:0] = [str(ROOT), str(ROOT / "tests")]
 
 from browser import CHROMIUM, CHROMIUM_ARGS, open_page  # noqa: E402
 from playwright.sync_api import sync_playwright  # noqa: E402
 
 from app.server import HybridApp  # noqa: E402
+from app.views.actuators import ActuatorsView  # noqa: E402
 from hybridpm.kinematics.tracking import live_step  # noqa: E402
 
 STEPS = 300
-TARGET_MS = 10.0
+TARGET_MS = 7.0
 #: Largest increment of one step (deg for motors, mm for pistons) and the walk's bounds
 #: around the reset values.
 INCREMENT = (1.0, 10.0)
@@ -58,7 +62,7 @@ def main() -> None:
         try:
             context = browser.new_context(viewport={"width": 1400, "height": 900})
             page, session = open_page(context, app)
-            page.get_by_role("tab", name="Actuators").click()
+            page.get_by_role("tab", name="Actuators", exact=True).click()
             run(session)
         finally:
             # The server first: its sessions close before their browser goes away.
@@ -67,43 +71,39 @@ def main() -> None:
 
 
 def run(session) -> None:
-    panel = session.actuator_panel
+    state = session.state
+    sliders = session.view(ActuatorsView).sliders
     rng = np.random.default_rng(0)
-    home = [90.0] * 3 + [session.design.stroke] * 3
-    fk, ik, core = [], [], []
+    home = [90.0] * 3 + [state.design.stroke] * 3
+    fk, ik, core, settle = [], [], [], []
     refused = 0
     for _ in range(STEPS):
         k = int(rng.integers(0, 6))
-        slider = panel.sliders[k]
+        slider = sliders[k]
         step = INCREMENT[k >= 3] * rng.uniform(-1.0, 1.0)
         value = float(slider.value) + step
         if abs(value - home[k]) > SPAN[k >= 3]:
             value -= 2 * step
         value = round(value, 2 if k < 3 else 1)
-        with session.lock:
-            before, current = session.pose.copy(), session.actuators.copy()
+        with state.lock:
+            before, current = state.pose.copy(), state.actuators.copy()
         target = current.copy()
         target[k] = math.radians(value) if k < 3 else value
-        core.append(timed(live_step, session.design, before, target, actuators=current))
+        core.append(timed(live_step, state.design, before, target, actuators=current))
         ms = timed(setattr, slider, "value", value)
-        if not np.array_equal(session.pose, before):
+        if not np.array_equal(state.pose, before):
             fk.append(ms)
         else:
             refused += 1
-        after = session.pose.copy()
-        ik.append(timed(session.set_pose, before, sliders=True))
-        ik.append(timed(session.set_pose, after, sliders=True))
-    hooks = {
-        getattr(h, "__qualname__", repr(h)): [timed(h) for _ in range(100)]
-        for h in session.on_pose_change
-    }
+        after = state.pose.copy()
+        ik.append(timed(state.set_pose, before))
+        ik.append(timed(state.set_pose, after))
+        settle.append(timed(state.settle))  # the analyses of the pose just set
     print(f"{STEPS} slider steps ({refused} refused), machine load {load()}\n")
-    step_ms = report("live FK slider step (callback, scene and hooks)", fk)
+    step_ms = report("live FK slider step (callback, pose state and views)", fk)
     base_ms = report("baseline: IK-only pose change (set_pose)", ik)
     report("  of which live_step alone (tracking core)", core)
-    print("\nper pose hook, at one pose:")
-    for name, ms in hooks.items():
-        report(f"  {name}", ms)
+    report("settled analyses of one pose (timer thread)", settle)
     print(f"\nratio live FK step / IK-only pose change (medians): {step_ms / base_ms:.2f}")
     verdict = "met" if step_ms <= TARGET_MS else "NOT met"
     print(f"target median <= {TARGET_MS:g} ms: {verdict}")
