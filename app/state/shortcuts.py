@@ -133,11 +133,12 @@ class Shortcuts:
             codes = parse_qs(query.lstrip("?"), max_num_fields=16).get("state")
             if not codes:
                 return
-            design, pose = decode_state(codes[0])
+            design, pose, tool = decode_state(codes[0])
             ranges = pose_ranges(design)
             if np.any(pose < ranges[:, 0]) or np.any(pose > ranges[:, 1]):
                 raise ValueError("the link's pose is outside the pose ranges of its design")
             self.state.set_design(design)
+            self.state.set_tool(tool)
             self.state.set_pose(pose, source="user")
         except ValueError as exc:
             self.state.warn("Share link not opened", str(exc))

@@ -1,4 +1,4 @@
-"""Share what you see: the state code of the construction and pose, and the "Copy link"
+"""Share what you see: the state code of the construction, pose and tool frame, and the "Copy link"
 button whose link reopens them in the open mode and tab (the page script builds the link,
 see ``app/client.js``; opening one is :meth:`app.state.shortcuts.Shortcuts.open`)."""
 
@@ -31,7 +31,8 @@ class ShareView(View):
         self.bind.on_click(self.copy, lambda: self.state.say("Share link copied"))
         self.on("settled", lambda _: self.show())
         self.on("design", lambda _: self.show())
+        self.on("tool", lambda _: self.show())
         self.show()
 
     def show(self) -> None:
-        self.bind.write(self.code, encode_state(self.state.design, self.state.pose))
+        self.bind.write(self.code, encode_state(self.state.design, self.state.pose, self.state.tool))

@@ -13,6 +13,7 @@ from app.jobs import Scheduler
 from app.state.session import SessionState
 from app.state.shortcuts import MAX_MESSAGE, key_step
 from hybridpm.io.statecode import encode_state
+from hybridpm.model.toolframe import ToolFrame
 
 
 @pytest.fixture(scope="module")
@@ -82,12 +83,13 @@ def test_a_malformed_message_changes_nothing(state, text):
     assert not state.demo_running
 
 
-def test_a_share_link_opens_its_design_and_pose_once(state):
+def test_a_share_link_opens_its_design_pose_and_tool_once(state):
     design = DEFAULT.with_changes(stroke=1800.0)
     pose = np.array([100.0, -50.0, 1700.0, 0.1, -0.05, 0.2])
-    query = f"?state={encode_state(design, pose)}&mode=Analyse"
+    tool = ToolFrame.from_display([10, 0, 150, 0, 5, 0], [0, 0, 40])
+    query = f"?state={encode_state(design, pose, tool)}&mode=Analyse"
     state.keys.receive(message(1, open=query))
-    assert state.design == design
+    assert state.design == design and state.tool == tool
     np.testing.assert_array_equal(state.pose, pose)
     state.set_pose(design.reset_pose)
     state.keys.receive(message(2, open=query))  # a page opens its link only once

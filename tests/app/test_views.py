@@ -261,8 +261,8 @@ def test_the_share_code_holds_the_construction_and_the_settled_pose(session):
     for slider, v in zip(pose_view.sliders, [120.0, 40.0, 1700.0, 3.0, 0.0, -8.0], strict=True):
         slider.value = v
     session.state.settle()
-    design, pose = decode_state(share.code.value)
-    assert design == session.state.design and design.outer_radius == 1600.0
+    design, pose, tool = decode_state(share.code.value)
+    assert design == session.state.design and design.outer_radius == 1600.0 and tool is None
     np.testing.assert_array_equal(pose, session.state.pose)
     share.copy.value = True  # what viser sets on a click: the copy is said in the log
     assert any("Share link copied" in line for line in session.state.log)

@@ -13,6 +13,7 @@ from support import DEFAULT, perturbed, random_poses
 
 from hybridpm.io.designfile import design_to_dict
 from hybridpm.io.statecode import MAX_CODE, MAX_JSON, PREFIX, decode_state, encode_state
+from hybridpm.model.toolframe import ToolFrame
 
 
 @settings(max_examples=30, deadline=None)
@@ -22,9 +23,11 @@ def test_a_design_and_pose_round_trip_exactly_in_a_url_safe_code(seed):
     pose = random_poses(design, 1, seed)[0]
     code = encode_state(design, pose)
     assert re.fullmatch(r"1\.[A-Za-z0-9_-]+", code)
-    back, back_pose = decode_state(code)
-    assert back == design
+    back, back_pose, tool = decode_state(code)
+    assert back == design and tool is None
     np.testing.assert_array_equal(back_pose, pose)
+    made = ToolFrame.from_display(random_poses(design, 1, seed + 1)[0], pose[:3] / 10)
+    assert decode_state(encode_state(design, pose, made))[2] == made
 
 
 def test_the_thesis_design_makes_a_short_code():
@@ -45,7 +48,19 @@ def _code(payload: bytes) -> str:
         (_code(b"[" * 50_000), "not a readable state code"),
         (_code(b" " * (MAX_JSON + 10)), f"at most {MAX_JSON} bytes"),
         (_code(b'{"design": 1, "pose": []}'), "design of a state code"),
-        (_code(b'{"pose": []}'), "holds a design and a pose"),
+        (_code(b'{"pose": []}'), "holds a design, a pose"),
+        (
+            _code(
+                json.dumps({"design": design_to_dict(DEFAULT), "pose": [0] * 6, "x": 1}).encode()
+            ),
+            "holds a design, a pose",
+        ),
+        (
+            _code(
+                json.dumps({"design": design_to_dict(DEFAULT), "pose": [0] * 6, "tool": 3}).encode()
+            ),
+            "a tool frame is an object",
+        ),
         (
             _code(json.dumps({"design": design_to_dict(DEFAULT), "pose": [0] * 5}).encode()),
             "six finite numbers",
