@@ -270,7 +270,7 @@ def test_bad_input_is_refused_with_a_message_and_the_previous_result_kept(sessio
         ({"samples": MAX_SAMPLES + 1}, f"at most {MAX_SAMPLES:,}"),
         ({"max_torque": -1.0}, "Max torque (N m) must be at least 0"),
         ({"position_noise": (-0.1, 0.0)}, "Position noise (deg, mm) must be finite and at least 0"),
-        ({"kp": -5.0}, "kp must be finite and >= 0"),
+        ({"kp": -5.0}, "kp must be finite, >= 0 and at most 1e+12, got -5.0"),
     ]
     for change, message in cases:
         set_up(panel, **{"spec": "rest:0.2", "samples": 21, **change})
