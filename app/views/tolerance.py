@@ -57,6 +57,10 @@ MIN_CONDITIONING = 1e-3
 CHUNKS = 20
 MIN_CHUNK = 25
 TASKS = ("Workspace box", "Recording")
+STALE = (
+    "**Out of date**: the construction or the tool frame changed since this study; *Run* "
+    "again for the current one."
+)
 #: The tolerance boxes: keyword of tolerance_vector, label, default, hint; and the kinds of
 #: parameter each covers, as a name part and the label of the sensitivity table.
 TOLERANCES = (
@@ -193,7 +197,8 @@ class ToleranceView(RunView):
     request : Study or None
         The inputs of the last run started.
     result : ToleranceResult or None
-        The last result shown.
+        The last result shown; ``shown`` is its study.  A change of the construction or the
+        tool frame marks it out of date (it stays, with a note, until the next run).
     """
 
     title = "Tolerances"
@@ -236,6 +241,19 @@ class ToleranceView(RunView):
             )
         self.add_run_controls(run_study, "tolerance")
         self.results = gui.add_markdown("")
+        self.shown: Study | None = None
+        self.on("design", lambda _: self._mark_stale())
+        self.on("tool", lambda _: self._mark_stale())
+
+    @property
+    def stale(self) -> bool:
+        """True when the result shown is of another construction or tool frame."""
+        shown, state = self.shown, self.state
+        return shown is not None and (shown.design != state.design or shown.tool != state.tool)
+
+    def _mark_stale(self) -> None:
+        if self.stale and not self.job.busy:
+            self.status.content = STALE
 
     # ------------------------------------------------------------ inputs
     def task_poses(self) -> tuple[str, np.ndarray, list[str]]:
@@ -313,8 +331,9 @@ class ToleranceView(RunView):
     def _done(self, args, result: ToleranceResult) -> None:
         (study,) = args
         self._idle()
-        self.result = result
+        self.result, self.shown = result, study
         self.status.content = "  \n".join(["**Done**.", *study.notes])
+        self._mark_stale()
         self.results.content = result_text(result, study)
         top = shares_by_kind(result)
         largest = max(top, key=lambda t: t[1])[0] if top else "none"

@@ -494,6 +494,14 @@ def test_the_tolerance_study_is_the_cores_on_the_same_samples_and_refuses_bad_in
     )
     np.testing.assert_allclose(view.result.position_pct, core.position_pct, rtol=1e-5)
     assert "at the tool centre point" in view.results.content
+    assert not view.stale and "Done" in view.status.content
+    # Another tool frame or construction: the result stays, said to be out of date.
+    state.set_tool(None)
+    assert view.stale and "Out of date" in view.status.content
+    state.set_tool(tool)
+    state.change_construction("stroke", 2100.0)
+    assert view.stale and "Out of date" in view.status.content
+    state.set_tool(None)
     # Cancelled, a study leaves the results as they were.
     result = view.result
     view.samples.value, view.box_points.value = 50_000, 10
