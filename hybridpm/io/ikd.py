@@ -39,6 +39,7 @@ them for comments):
 from __future__ import annotations
 
 import io
+import itertools
 import json
 import math
 import os
@@ -56,7 +57,7 @@ from ..model.units import (
     pose_to_display,
 )
 from .designfile import design_from_dict, design_to_dict
-from .textfile import read_capped
+from .textfile import BLOCK_SIZE, TextDecodeError, chunks_of, file_chunks, line_blocks
 
 MAGIC = "# hybridpm ikd"
 VERSION = 1
@@ -65,8 +66,8 @@ UNITS = "time s, x y z mm, roll pitch yaw deg, motors deg, pistons mm"
 _PARAMETERS = ("inner_radius", "outer_radius", "max_stroke")
 #: One number of the documented syntax (see the module docstring).
 _NUMBER = re.compile(r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
-#: A character that cannot be part of a sample body of that syntax.
-_NOT_IN_BODY = re.compile(r"[^0-9eE+\-. \t\n]")
+#: The characters a sample body of that syntax is made of.
+_BODY_CHARS = b"0123456789eE+-. \t\n"
 _FIELD_SEPARATOR = re.compile(r"[ \t]+")
 
 
@@ -183,97 +184,150 @@ def write_ikd(
 def read_ikd(source) -> IKDData:
     """Read an ``.ikd`` file from a path, bytes, or an open text file.
 
+    The text is parsed a block of lines at a time (:func:`hybridpm.io.textfile.line_blocks`),
+    so the memory needed is about the samples' array plus a block, whatever the file's size.
+
     Raises :class:`IKDError` with the line number and the reason for a malformed file,
     ``OSError`` for a path that cannot be read and ``ValueError`` for one that is not a
     regular file or larger than :data:`hybridpm.io.textfile.MAX_FILE_BYTES`.
     """
-    if isinstance(source, bytes):
-        try:
-            text = source.decode("utf-8")
-        except UnicodeDecodeError as exc:
-            line = source[: exc.start].count(b"\n") + 1
-            raise IKDError(line, "not UTF-8 text") from None
-        return parse_ikd(text)
-    if isinstance(source, (str, os.PathLike)):
-        return read_ikd(read_capped(source))
-    if isinstance(source, io.TextIOBase):
-        return parse_ikd(source.read())
-    raise TypeError(f"cannot read an .ikd file from {type(source).__name__}")
+    if isinstance(source, (bytes, bytearray)):
+        chunks = chunks_of(source)
+    elif isinstance(source, (str, os.PathLike)):
+        chunks = file_chunks(source)
+    elif isinstance(source, io.TextIOBase):
+        chunks = iter(lambda: source.read(BLOCK_SIZE), "")
+    else:
+        raise TypeError(f"cannot read an .ikd file from {type(source).__name__}")
+    return _parse_blocks(chunks)
 
 
 def parse_ikd(text: str) -> IKDData:
     """Parse the text of an ``.ikd`` file (see :func:`read_ikd`)."""
-    # Lines end at "\n" only (a "\r" before it is dropped), so line numbers are an editor's.
-    text = text.removeprefix("\ufeff").replace("\r\n", "\n")
+    return _parse_blocks(chunks_of(text))
+
+
+def _parse_blocks(chunks) -> IKDData:
+    """The file of text ``chunks`` (bytes or str): header line by line, samples a block of
+    lines at a time."""
+    blocks = line_blocks(chunks)
+    try:
+        params, first, rest = _header(blocks)
+        samples = _samples(first, rest, blocks)
+    except TextDecodeError as exc:
+        raise IKDError(exc.line, "not UTF-8 text") from None
+    finally:
+        blocks.close()  # closes a file being read
+    radii = (params["inner_radius"], params["outer_radius"], params["max_stroke"])
+    # The JSON lines are kept as (line number, value).
+    full = params.get("design", (0, None))[1]
+    tool = params.get("tool", (0, None))[1]
+    return IKDData(*radii, samples, full, tool)
+
+
+def _lines(text: str) -> list[str]:
+    """The lines of a block (its final line end ends a line, it does not start one)."""
     lines = text.split("\n")
     if lines[-1] == "":
         lines.pop()
-    if not lines:
+    return lines
+
+
+def _header(blocks) -> tuple[dict, int, str]:
+    """The header fields (see :func:`_header_line`), the number of the first sample line
+    and the text from it to the end of its block (empty without samples)."""
+    params: dict = {}
+    columns_seen = False
+    number = 0
+    for first, text in blocks:
+        lines = _lines(text)
+        for index, raw in enumerate(lines):
+            number = first + index
+            line = raw.strip()
+            if number == 1:
+                _magic_line(line)
+            elif line.startswith("#"):
+                columns_seen |= _header_line(number, line[1:].strip(), params)
+            elif line:
+                _check_header(params, columns_seen, number, number - 1)
+                return params, number, "\n".join(lines[index:])
+    if number == 0:
         raise IKDError(1, "the file is empty")
-    first = lines[0].strip()
-    if not first.startswith(MAGIC):
-        raise IKDError(1, f"expected the header {MAGIC!r} {VERSION}, found {first[:40]!r}")
-    version = first[len(MAGIC) :].strip()
+    _check_header(params, columns_seen, number, number)
+    return params, number + 1, ""
+
+
+def _magic_line(line: str) -> None:
+    if not line.startswith(MAGIC):
+        raise IKDError(1, f"expected the header {MAGIC!r} {VERSION}, found {line[:40]!r}")
+    version = line[len(MAGIC) :].strip()
     if version != str(VERSION):
         raise IKDError(1, f"unsupported format version {version!r} (this reader knows {VERSION})")
-    params: dict = {}
-    body = len(lines)
-    columns_seen = False
-    for index in range(1, len(lines)):
-        line = lines[index].strip()
-        if not line:
-            continue
-        if not line.startswith("#"):
-            body = index
-            break
-        columns_seen |= _header_line(index + 1, line[1:].strip(), params)
+
+
+def _check_header(params: dict, columns_seen: bool, body: int, last: int) -> None:
+    """Refuse an incomplete header: ``body`` is the line where the samples start (or the
+    last line), ``last`` the header's last line."""
     if not columns_seen:
-        raise IKDError(min(body + 1, len(lines)), "missing the column-name line before the samples")
+        raise IKDError(body, "missing the column-name line before the samples")
     missing = [p for p in _PARAMETERS if p not in params]
     if missing:
-        raise IKDError(body, f"missing header field {missing[0]!r}")
+        raise IKDError(last, f"missing header field {missing[0]!r}")
     try:
         Design(params["inner_radius"], params["outer_radius"], params["max_stroke"])
     except ValueError as exc:
         raise IKDError(2, f"invalid construction parameters: {exc}") from None
     radii = (params["inner_radius"], params["outer_radius"], params["max_stroke"])
-    full = params.get("design")
-    if full is not None:
-        number, full = full
+    if "design" in params:
+        number, full = params["design"]
         if (full.inner_radius, full.outer_radius, full.stroke) != radii:
             raise IKDError(number, "the design line's radii and stroke differ from the header's")
-    tool = params.get("tool")
-    samples = _samples(lines, body)
-    return IKDData(*radii, samples, full, None if tool is None else tool[1])
 
 
-def _samples(lines: list[str], body: int) -> np.ndarray:
-    """Sample rows from ``lines[body:]``: numpy's parser for a body of the documented
-    characters, else (or if numpy refuses it) line by line, which names the bad line."""
-    text = "\n".join(lines[body:])
-    if not text.strip():
+def _samples(first: int, text: str, blocks) -> np.ndarray:
+    """Sample rows (M, 13) of the block ``text`` starting at line ``first`` and of the
+    remaining ``blocks``."""
+    parts = []
+    previous = None
+    for number, block in itertools.chain([(first, text)], blocks):
+        rows = _sample_block(number, block, previous)
+        if len(rows):
+            parts.append(rows)
+            previous = rows[-1, 0]
+    if not parts:
         return np.empty((0, 13))
-    if _NOT_IN_BODY.search(text) is None:
+    return parts[0] if len(parts) == 1 else np.concatenate(parts)
+
+
+def _sample_block(first: int, text: str, previous: float | None) -> np.ndarray:
+    """Sample rows (k, 13) of the lines ``text`` starting at line ``first``, the samples
+    after one at time ``previous``: numpy's parser for a block of the documented
+    characters, else (or if numpy refuses it) line by line, which names the bad line."""
+    if not text.strip(" \t\n"):
+        return np.empty((0, 13))
+    if text.isascii() and not text.encode("ascii").translate(None, _BODY_CHARS):
         try:
             # Within these characters numpy reads exactly the documented number syntax.
             samples = np.loadtxt(io.StringIO(text), comments=None, ndmin=2)
         except ValueError:
             pass
         else:
+            times = samples[:, 0]
             if (
                 samples.shape[1] == 13
                 and np.all(np.isfinite(samples))
-                and np.all(np.diff(samples[:, 0]) >= 0)
+                and np.all(np.diff(times) >= 0)
+                and (previous is None or times[0] >= previous)
             ):
                 return samples
     rows: list[list[float]] = []
-    for number in range(body + 1, len(lines) + 1):
-        line = lines[number - 1].strip(" \t")
+    for number, line in enumerate(_lines(text), start=first):
+        line = line.strip(" \t")
         if not line:
             continue
         if line.startswith("#"):
             raise IKDError(number, "header line after the samples")
-        rows.append(_sample_line(number, line, rows[-1][0] if rows else None))
+        rows.append(_sample_line(number, line, rows[-1][0] if rows else previous))
     return np.array(rows, dtype=float).reshape(-1, 13)
 
 

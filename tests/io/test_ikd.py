@@ -1,5 +1,6 @@
 """The .ikd format and the recording: exact round trips and clear rejections."""
 
+import functools
 import io
 
 import numpy as np
@@ -12,6 +13,7 @@ from support import DEFAULT, perturbed, random_poses
 from hybridpm import Design, inverse_kinematics
 from hybridpm.io.ikd import IKDError, format_ikd, parse_ikd, read_ikd, sample_rows, write_ikd
 from hybridpm.io.recording import Recording
+from hybridpm.io.textfile import BLOCK_SIZE, chunks_of, line_blocks
 from hybridpm.model.toolframe import ToolFrame, platform_from_commands
 
 finite = st.floats(-1e6, 1e6, allow_nan=False, allow_infinity=False)
@@ -225,3 +227,83 @@ def test_any_line_of_text_is_read_or_refused_with_its_line(line):
         parse_ikd(_valid_text() + line + "\n")
     except IKDError as exc:
         assert exc.line >= 1
+
+
+@functools.cache
+def _large_text(rows: int = 9000, seed: int = 3) -> tuple[str, np.ndarray]:
+    """A valid file of about 2 MB (three blocks) and its sample rows (do not change them)."""
+    rng = np.random.default_rng(seed)
+    samples = rng.normal(0.0, 1000.0, (rows, 13))
+    samples[:, 0] = np.sort(rng.uniform(0.0, 100.0, rows))
+    return format_ikd(DEFAULT, samples), samples
+
+
+def _block_starts(text: str) -> list[int]:
+    """The first line numbers of the blocks the reader parses ``text`` in."""
+    return [first for first, _ in line_blocks(chunks_of(text.encode()))]
+
+
+def test_a_large_file_reads_the_same_from_every_source(tmp_path):
+    text, samples = _large_text()
+    assert len(text) > 2 * BLOCK_SIZE and len(_block_starts(text)) >= 3
+    path = tmp_path / "large.ikd"
+    path.write_text(text)
+    # Independent route: numpy's own reader of the whole file, and the written rows.
+    assert np.array_equal(np.loadtxt(path), samples)
+    crlf = ("\ufeff" + text.replace("\n", "\r\n")).encode()
+    for source in (text.encode(), bytearray(crlf), path, str(path), io.StringIO(text)):
+        assert np.array_equal(read_ikd(source).samples, samples)
+    assert np.array_equal(parse_ikd(text).samples, samples)
+
+
+@pytest.mark.parametrize(
+    "where, bad, reason",
+    [
+        (where, bad, reason)
+        for where in ("first", "last", "boundary", "after_boundary")
+        for bad, reason in [
+            ("2_000.0", "not a number"),
+            ("1e999", "not finite"),
+            ("# note", "header line after"),
+        ]
+        if not (where == "first" and bad == "# note")  # that is a header comment
+    ],
+)
+def test_a_bad_line_in_a_large_file_is_named_exactly(where, bad, reason):
+    text, _ = _large_text()
+    lines = text.split("\n")
+    header = 6  # lines before the first sample
+    boundary = _block_starts(text)[1]
+    number = {
+        "first": header + 1,
+        "last": len(lines) - 1,
+        "boundary": boundary - 1,
+        "after_boundary": boundary,
+    }[where]
+    fields = lines[number - 1].split()
+    lines[number - 1] = bad if bad.startswith("#") else " ".join([*fields[:5], bad, *fields[6:]])
+    with pytest.raises(IKDError) as info:
+        read_ikd("\n".join(lines).encode())
+    assert info.value.line == number and reason in info.value.reason
+
+
+def test_time_going_back_across_a_block_boundary_is_refused():
+    text, samples = _large_text()
+    lines = text.split("\n")
+    number = _block_starts(text)[1]
+    fields = lines[number - 1].split()
+    earlier = samples[number - 8, 0] - 1.0  # before the last sample of the block ahead
+    lines[number - 1] = " ".join([repr(float(earlier)), *fields[1:]])
+    with pytest.raises(IKDError) as info:
+        read_ikd("\n".join(lines).encode())
+    assert info.value.line == number and "before the previous" in info.value.reason
+
+
+def test_text_that_is_not_utf8_is_named_by_its_line_in_a_later_block():
+    text, _ = _large_text()
+    data = text.encode()
+    lines = data.split(b"\n")
+    number = len(lines) - 5
+    lines[number - 1] = b"\xe2\x82" + lines[number - 1]
+    with pytest.raises(IKDError, match=f"line {number}: not UTF-8"):
+        read_ikd(b"\n".join(lines))
