@@ -83,3 +83,32 @@ def first_kind_pose(design: Design = DEFAULT) -> np.ndarray:
         mid = 0.5 * (lo + hi)
         lo, hi = (mid, hi) if np.sign(det(mid)) == np.sign(det(lo)) else (lo, mid)
     return np.array([0.0, 0.0, design.stroke, 0.0, 0.0, 0.5 * (lo + hi)])
+
+
+def zero_length_pose(design: Design, leg: int) -> np.ndarray:
+    """A pose (6,) of zero orientation where leg ``leg`` (0-based) has exactly zero length:
+    its platform anchor on its base point (checked exact in floating point, as for whole
+    numbers, or the congruent platform whose every leg then has zero length)."""
+    base, platform = design.base_points[leg], design.platform_points[leg]
+    shift = base - platform
+    assert np.array_equal(platform + shift, base) and np.array_equal(shift - base, -platform)
+    return np.concatenate([shift, np.zeros(3)])
+
+
+@st.composite
+def zero_length_cases(draw):
+    """Hypothesis strategy: (design, leg, pose) with leg ``leg`` of zero length at ``pose``,
+    on the thesis design or a perturbed one with its anchors rounded to whole units."""
+    design = DEFAULT
+    if draw(st.booleans()):
+        built = perturbed(DEFAULT, draw(st.integers(0, 2**16)))
+        design = built.with_changes(
+            geometry=LegGeometry(
+                base_points=np.round(built.base_points),
+                platform_points=np.round(built.platform_points),
+                joint_axes=built.geometry.joint_axes,
+                actuator_offsets=built.geometry.actuator_offsets,
+            )
+        )
+    leg = draw(st.integers(0, 5))
+    return design, leg, zero_length_pose(design, leg)

@@ -16,9 +16,15 @@ from dataclasses import dataclass, fields
 import numpy as np
 
 from ..kinematics.inverse import leg_vectors
-from ..kinematics.jacobian import conditioning, forward_jacobian
+from ..kinematics.jacobian import (
+    conditioning,
+    forward_jacobian,
+    inverse_condition,
+    solve_regular,
+)
 from ..model.design import Design
 from ..model.pose import as_batch, rotation_matrix
+from ..model.vec3 import over_length
 
 #: Default actuator errors (1 sigma): 0.01 degree on a motor, 0.01 length unit on a piston.
 DEFAULT_MOTOR_SIGMA = math.radians(0.01)
@@ -33,31 +39,37 @@ def stewart_inverse_kinematics(design: Design, poses) -> np.ndarray:
 def stewart_inverse_jacobian(design: Design, poses) -> np.ndarray:
     """Matrix with leg rates = J^-1 (v, omega) for the Stewart counterpart, (6, 6) or (N, 6, 6).
 
-    Row v is [u_v, (R p_v) x u_v] with u_v the unit leg vector; columns as in
+    Row v is [u_v, (R p_v) x u_v] with u_v the unit leg vector (NaN for a leg of zero
+    length, which has no direction); columns as in
     :func:`hybridpm.jacobian.constraint_jacobians`.
     """
     arr, single = as_batch(poses, 6)
     d = leg_vectors(design, arr)
-    u = d / np.linalg.norm(d, axis=-1, keepdims=True)
+    length = np.linalg.norm(d, axis=-1, keepdims=True)
+    u = over_length(d, length)
     arm = np.einsum("nij,vj->nvi", rotation_matrix(arr), design.platform_points)
     out = np.concatenate([u, np.cross(arm, u)], axis=-1)
     return out[0] if single else out
 
 
 def stewart_forward_jacobian(design: Design, poses) -> np.ndarray:
-    """Matrix with (v, omega) = J leg rates for the Stewart counterpart, (6, 6) or (N, 6, 6)."""
-    return np.linalg.inv(stewart_inverse_jacobian(design, poses))
+    """Matrix with (v, omega) = J leg rates for the Stewart counterpart, (6, 6) or (N, 6, 6).
+
+    Raises ``numpy.linalg.LinAlgError`` at a singular pose (a leg of zero length too).
+    """
+    jinv = stewart_inverse_jacobian(design, poses)
+    return solve_regular(jinv, np.broadcast_to(np.eye(6), jinv.shape))
 
 
 def dexterity(design: Design, poses, *, stewart: bool = False) -> np.ndarray:
     """Inverse condition number (0 singular .. 1 isotropic) of the homogeneous inverse
-    Jacobian at poses (6,) or (N, 6); rotations weighted by the characteristic length."""
+    Jacobian at poses (6,) or (N, 6); rotations weighted by the characteristic length; 0
+    where the Jacobian is not finite (a leg of zero length)."""
     if not stewart:
         return conditioning(design, poses)[0]
     h = stewart_inverse_jacobian(design, poses).copy()
     h[..., :, 3:] /= design.characteristic_length
-    sv = np.linalg.svd(h, compute_uv=False)
-    return sv[..., -1] / sv[..., 0]
+    return inverse_condition(h)[0]
 
 
 @dataclass(frozen=True)

@@ -23,7 +23,8 @@ def closest_parameters(b, c, f, a, e, inv_a, inv_e):
     """Parameters (s, t) in [0, 1] of the closest points of segments P + s d1, Q + t d2.
 
     Inputs are broadcastable arrays of b = d1 . d2, c = d1 . r, f = d2 . r with r = P - Q,
-    a = |d1|^2, e = |d2|^2 (both > 0) and their reciprocals.  This is the method of
+    a = |d1|^2, e = |d2|^2 and their reciprocals (see :func:`reciprocal`: 0 for a segment
+    of zero length, a point, whose parameter is then 0).  This is the method of
     Ericson, Real-Time Collision Detection, 5.1.9: s from the infinite lines, t clamped,
     then s again from the clamped t; at the optimum of this convex quadratic each parameter
     is the clamped minimiser for the other, so the last step is exact in every case.
@@ -45,6 +46,12 @@ def closest_parameters(b, c, f, a, e, inv_a, inv_e):
     s *= inv_a
     _unit_clip(s)
     return s, t
+
+
+def reciprocal(len2: np.ndarray) -> np.ndarray:
+    """1 / len2 for :func:`closest_parameters`, with 0 where len2 is 0 (a leg of zero
+    length is the point B_v: Ericson's degenerate case, without a division by zero)."""
+    return np.divide(1.0, len2, out=np.zeros_like(len2), where=len2 > 0)
 
 
 def _unit_clip(x: np.ndarray) -> None:
@@ -106,7 +113,7 @@ def pair_gaps_from(base: tuple, planar: bool, d: tuple, len2: np.ndarray):
     against components (6, D, n) of D designs.  With ``planar`` (every B_v in z = 0),
     r = B_i - B_j has no z part.
     """
-    inv = 1.0 / len2
+    inv = reciprocal(len2)
     for i in range(5):
         yield pair_gaps_of(base, planar, d, len2, i, slice(i + 1, 6), inv)
 
@@ -114,11 +121,11 @@ def pair_gaps_from(base: tuple, planar: bool, d: tuple, len2: np.ndarray):
 def pair_gaps_of(base: tuple, planar: bool, d: tuple, len2: np.ndarray, i, j, inv=None):
     """Squared distances between legs ``i`` and ``j`` (leg indices, slices or index arrays
     into the leg axis of :func:`pair_gaps_from`'s arguments), broadcast like ``d[0][i]``
-    and ``d[0][j]``; ``inv`` is 1 / len2 when at hand."""
+    and ``d[0][j]``; ``inv`` is :func:`reciprocal` of len2 when at hand."""
     dx, dy, dz = d
     bx, by, bz = base
     if inv is None:
-        inv = 1.0 / len2
+        inv = reciprocal(len2)
     rx, ry = bx[i] - bx[j], by[i] - by[j]
     b = dx[i] * dx[j]
     b += dy[i] * dy[j]

@@ -29,6 +29,7 @@ from ..kinematics.inverse import inverse_kinematics
 from ..model.design import Design, LegGeometry
 from ..model.legs import ACTUATOR_LEGS, MOTOR_LEGS
 from ..model.pose import as_batch, rotation_matrix, wrap_reading
+from ..model.vec3 import over_length
 
 #: Step of the central differences of the axis-tilt columns (radians).
 _AXIS_STEP = 1e-6
@@ -144,9 +145,11 @@ class GeometryParameters:
         a = np.einsum("nki,ki->nk", legs[:, m], d.tangents[m])
         b = np.einsum("nki,ki->nk", legs[:, m], d.normals[m])
         rho2 = (a * a + b * b)[..., None]
-        grad[:, m] = (a[..., None] * d.normals[m] - b[..., None] * d.tangents[m]) / rho2
+        # A motor reading has no derivative on its axis (rho = 0), a piston's none at zero
+        # length: NaN there.
+        grad[:, m] = over_length(a[..., None] * d.normals[m] - b[..., None] * d.tangents[m], rho2)
         p = np.setdiff1d(np.arange(6), m)
-        grad[:, p] = legs[:, p] / np.linalg.norm(legs[:, p], axis=-1, keepdims=True)
+        grad[:, p] = over_length(legs[:, p], np.linalg.norm(legs[:, p], axis=-1, keepdims=True))
         out = np.zeros((arr.shape[0], 6, self.size))
         for k, v in enumerate(ACTUATOR_LEGS):
             g = grad[:, v]

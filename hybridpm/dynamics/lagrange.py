@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..kinematics.jacobian import motor_inplane, motor_normals
+from ..kinematics.jacobian import motor_inplane, motor_normals, solve_regular
 from ..model.design import Design
 from ..model.pose import as_batch
 from ..model.units import DEFAULT_LENGTH_UNIT
@@ -58,7 +58,7 @@ def _jacobian_derivative(motion: MotionState, delta, dq, y, s) -> np.ndarray:
     p_anchor = d_anchor[:, 3:]
     du = (p_anchor - u * dot(u, p_anchor, keepdims=True)) / length
     piston = -dot(du, s_anchor[:, 3:]) - dot(u, turn[:, 3:])
-    return np.linalg.solve(motion.jx, np.concatenate([motor, piston], axis=1))
+    return solve_regular(motion.jx, np.concatenate([motor, piston], axis=1))
 
 
 def _split(twists: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -115,7 +115,7 @@ class Lagrangian:
         jx, jq = motion.jx, motion.jq
         eye = np.broadcast_to(np.eye(6), jx.shape)
         #: Forward Jacobian (N, 6, 6): twist = J qdot.
-        self.J = np.linalg.solve(jx, eye) * jq[:, None, :]
+        self.J = solve_regular(jx, eye) * jq[:, None, :]
         self.mass, self.c, inertia_c = moving_body(motion, massprops)
         cx = _skew(self.c)
         self.inertia_o = inertia_c - self.mass * cx @ cx

@@ -16,7 +16,7 @@ from ..kinematics.jacobian import LegState, constraint_jacobians
 from ..model.design import Design
 from ..model.pose import as_batch, rotation_matrix
 from ..model.units import DEFAULT_LENGTH_UNIT, si_design, si_linear
-from ..model.vec3 import cross, dot
+from ..model.vec3 import cross, dot, over_length
 from .legbodies import LegFrames
 from .massprops import MassProperties
 
@@ -98,14 +98,15 @@ def actuator_rates(motion: MotionState) -> tuple[np.ndarray, np.ndarray]:
     d, Ad, Add = state.leg[:, :3], ad[:, :3], add[:, :3]
     a, da, dda = (dot(X, data.act_normals[:3]) for X in (d, Ad, Add))
     b, db, ddb = (dot(X, data.act_tangents[:3]) for X in (d, Ad, Add))
+    # Undefined (NaN) for a motor leg on its axis (rho = 0) and a piston leg of zero length.
     rho2 = a * a + b * b
-    theta_d = (b * da - a * db) / rho2
-    theta_dd = (b * dda - a * ddb) / rho2 - 2 * theta_d * (a * da + b * db) / rho2
+    theta_d = over_length(b * da - a * db, rho2)
+    theta_dd = over_length(b * dda - a * ddb - 2 * theta_d * (a * da + b * db), rho2)
     # Pistons: L = |d|.
     d, dd, ddd = state.leg[:, 3:], ad[:, 3:], add[:, 3:]
     length = state.length[:, 3:]
-    length_d = dot(d, dd) / length
-    length_dd = (dot(dd, dd) + dot(d, ddd) - length_d**2) / length
+    length_d = over_length(dot(d, dd), length)
+    length_dd = over_length(dot(dd, dd) + dot(d, ddd) - length_d**2, length)
     rates = np.concatenate([theta_d, length_d], axis=1)
     accels = np.concatenate([theta_dd, length_dd], axis=1)
     return rates, accels

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..kinematics.jacobian import LegState, constraint_jacobians, scaled_jacobians
+from ..kinematics.jacobian import LegState, constraint_jacobians, scaled_jacobians, solve_regular
 from ..model.design import Design
 from ..model.pose import as_batch, rotation_matrix
 from ..model.units import DEFAULT_LENGTH_UNIT, length_scale, si_design, si_linear
@@ -77,8 +77,10 @@ def reduced_efforts(design: Design, poses, wrench, length_unit=DEFAULT_LENGTH_UN
 
 
 def transpose_map(jx: np.ndarray, jq: np.ndarray, wrench: np.ndarray) -> np.ndarray:
-    """J^T w for J = J_x^-1 diag(J_q): J_q J_x^-T w, one solve per sample; (N, 6)."""
-    return jq * np.linalg.solve(np.swapaxes(jx, 1, 2), wrench[..., None])[..., 0]
+    """J^T w for J = J_x^-1 diag(J_q): J_q J_x^-T w, one solve per sample; (N, 6).
+    ``numpy.linalg.LinAlgError`` at a singular pose (see
+    :func:`~hybridpm.kinematics.jacobian.solve_regular`)."""
+    return jq * solve_regular(np.swapaxes(jx, 1, 2), wrench[..., None])[..., 0]
 
 
 def holding_efforts(

@@ -18,6 +18,7 @@ from ..model.design import Design
 from ..model.legs import ACTUATOR_NAMES, MOTOR_LEGS, PISTON_LEGS
 from ..model.pose import as_batch, platform_anchors, rotation_matrix, wrap_reading
 from ..model.units import flagged_to_display
+from ..model.vec3 import over_length
 from ..parallel import for_chunks
 
 # Chunk size that keeps the temporaries of a large batch in cache.
@@ -244,7 +245,7 @@ def reachability(design: Design, poses) -> Reachability:
     along = np.sum(d * R[:, None, :, 2], axis=-1)
     length = joints[..., 2]
     # A leg of zero length has no direction: its cone angle is NaN, a violated limit.
-    cos_cone = np.divide(along, length, out=np.full_like(along, np.nan), where=length > 0)
+    cos_cone = over_length(along, length)
     cone = np.arccos(np.clip(cos_cone, -1.0, 1.0))
     readings = np.concatenate([joints[:, MOTOR_LEGS, 0], joints[:, PISTON_LEGS, 2]], axis=1)
     data = design.derived
@@ -279,6 +280,6 @@ def sphere_angles(design: Design, poses) -> np.ndarray:
     normal = rotation_matrix(arr)[:, :, 2]
     along = np.sum(d * normal[:, None, :], axis=-1)
     length = np.linalg.norm(d, axis=-1)
-    cos = np.divide(along, length, out=np.full_like(along, np.nan), where=length > 0)
+    cos = over_length(along, length)
     ang = np.arccos(np.clip(cos, -1.0, 1.0))
     return ang[0] if single else ang

@@ -30,7 +30,7 @@ import numpy as np
 
 from ..model.design import Design
 from ..model.pose import _rotation, as_batch, euler_rate_matrix
-from ..model.vec3 import cross
+from ..model.vec3 import cross, over_length
 from .inverse import inverse_kinematics
 
 #: Relative tolerance on singular values below which a Jacobian counts as singular.
@@ -81,10 +81,7 @@ class LegState:
 def _directions(state: LegState, normals: np.ndarray) -> np.ndarray:
     """Row directions of J_x: the motor plane normals and the piston unit vectors (NaN for a
     piston leg of zero length, which has no direction)."""
-    length = state.length[:, 3:, None]
-    unit = np.divide(
-        state.leg[:, 3:], length, out=np.full_like(state.leg[:, 3:], np.nan), where=length > 0
-    )
+    unit = over_length(state.leg[:, 3:], state.length[:, 3:, None])
     return np.concatenate([normals, unit], axis=1)
 
 
@@ -148,19 +145,37 @@ def scaled_jacobians(jx: np.ndarray, jq: np.ndarray, scale: float) -> tuple[np.n
 def inverse_jacobian(design: Design, poses) -> np.ndarray:
     """Matrix J^-1 with qdot = J^-1 (v, omega), shape (6, 6) or (N, 6, 6).
 
-    Rows give motor rates (rad/s) and piston rates (length/s) per unit twist.
+    Rows give motor rates (rad/s) and piston rates (length/s) per unit twist.  A motor row
+    is infinite (or NaN) at a second-kind singularity (its J_q entry is 0), a piston row
+    NaN for a leg of zero length.
     """
     jx, jq = constraint_jacobians(design, poses)
-    return jx / jq[..., :, None]
+    return _rows_over(jx, jq)
+
+
+def _rows_over(jx: np.ndarray, jq: np.ndarray) -> np.ndarray:
+    """J_x with row i divided by J_q[i]: inf or NaN where J_q[i] is 0, the limit."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return jx / jq[..., :, None]
+
+
+def solve_regular(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``numpy.linalg.solve(a, b)`` that raises ``numpy.linalg.LinAlgError`` also for
+    matrices ``a`` that are not finite (J_x with a leg of zero length), where LAPACK would
+    return NaN without a word."""
+    if not np.all(np.isfinite(a)):
+        raise np.linalg.LinAlgError("Singular matrix: not finite (a leg of zero length)")
+    return np.linalg.solve(a, b)
 
 
 def forward_jacobian(design: Design, poses) -> np.ndarray:
     """Matrix J with (v, omega) = J qdot, shape (6, 6) or (N, 6, 6).
 
-    Raises ``numpy.linalg.LinAlgError`` at an exactly singular pose.
+    Raises ``numpy.linalg.LinAlgError`` at an exactly singular pose or one with a leg of
+    zero length.
     """
     jx, jq = constraint_jacobians(design, poses)
-    return np.linalg.solve(jx, np.eye(6)) * jq[..., None, :]
+    return solve_regular(jx, np.eye(6)) * jq[..., None, :]
 
 
 def inverse_velocity(design: Design, poses, twists) -> np.ndarray:
@@ -170,10 +185,11 @@ def inverse_velocity(design: Design, poses, twists) -> np.ndarray:
 
 
 def forward_velocity(design: Design, poses, rates) -> np.ndarray:
-    """Platform twists (v, omega) for actuator rates qdot, shape (6,) or (N, 6)."""
+    """Platform twists (v, omega) for actuator rates qdot, shape (6,) or (N, 6); the errors
+    of :func:`forward_jacobian`."""
     jx, jq = constraint_jacobians(design, poses)
     rhs = jq * np.asarray(rates, dtype=float)
-    return np.linalg.solve(jx, rhs[..., None])[..., 0]
+    return solve_regular(jx, rhs[..., None])[..., 0]
 
 
 def twist_from_pose_rate(poses, pose_rates) -> np.ndarray:
@@ -194,16 +210,18 @@ def homogeneous_jacobian(design: Design, poses) -> np.ndarray:
     """Dimensionally homogeneous inverse Jacobian, shape (6, 6) or (N, 6, 6).
 
     J^-1 with its angular columns divided and its motor rows multiplied by the
-    characteristic length, so that every entry is dimensionless.
+    characteristic length, so that every entry is dimensionless; not finite where
+    :func:`inverse_jacobian` is not.
     """
     jx, jq = constraint_jacobians(design, poses)
     return _homogeneous(jx, jq, design.characteristic_length)
 
 
 def _homogeneous(jx: np.ndarray, jq: np.ndarray, length: float) -> np.ndarray:
-    h = jx / jq[..., :, None]
-    h[..., :, 3:] /= length
-    h[..., :3, :] *= length
+    h = _rows_over(jx, jq)
+    with np.errstate(invalid="ignore"):  # inf times the length stays inf, NaN stays NaN
+        h[..., :, 3:] /= length
+        h[..., :3, :] *= length
     return h
 
 
@@ -222,8 +240,12 @@ def conditioning_from(
     jx: np.ndarray, jq: np.ndarray, length: float
 ) -> tuple[np.ndarray, np.ndarray]:
     """:func:`conditioning` from J_x (..., 6, 6) and the diagonal of J_q (..., 6) at hand."""
-    with np.errstate(invalid="ignore", divide="ignore"):
-        h = _homogeneous(jx, jq, length)
+    return inverse_condition(_homogeneous(jx, jq, length))
+
+
+def inverse_condition(h: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Inverse condition number and smallest singular value of matrices (..., 6, 6); both
+    0 for a matrix that is not finite (a singular pose)."""
     finite = np.all(np.isfinite(h), axis=(-2, -1))
     sv = np.linalg.svd(np.where(finite[..., None, None], h, 0.0), compute_uv=False)
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -250,13 +272,15 @@ def singularity_codes(
     """
     jx_h = jx.copy()
     jx_h[:, :, 3:] /= length
+    # A J_x that is not finite (a leg of zero length has no direction) is of the first kind.
+    finite = np.all(np.isfinite(jx_h), axis=(1, 2))
+    jx_h[~finite] = 0.0
     unsure = ~surely_regular(np.linalg.det(jx_h), np.einsum("nij,nij->n", jx_h, jx_h), tol)
-    first = np.zeros(jx.shape[0], dtype=bool)
+    first = ~finite
+    unsure &= finite
     if unsure.any():
-        sub = jx_h[unsure]
-        finite = np.all(np.isfinite(sub), axis=(1, 2))
-        sv = np.linalg.svd(np.where(finite[:, None, None], sub, 0.0), compute_uv=False)
-        first[unsure] = ~finite | ~(sv[:, -1] >= tol * sv[:, 0])
+        sv = np.linalg.svd(jx_h[unsure], compute_uv=False)
+        first[unsure] = ~(sv[:, -1] >= tol * sv[:, 0])
     second = ~(np.min(np.abs(motor_jq), axis=1) >= tol * length)
     return first.astype(int) + 2 * second.astype(int)
 

@@ -1,12 +1,13 @@
 """Limits model: segment distances, leg interference, named reasons, lean vs detailed path."""
 
 import math
+import warnings
 
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from support import DEFAULT, IMIDAS
+from support import DEFAULT, IMIDAS, zero_length_cases
 
 from hybridpm import Design
 from hybridpm.analysis.interference import LEG_PAIRS, leg_clearances, segment_distance
@@ -247,3 +248,31 @@ def test_grid_path_agrees_with_point_path():
         assert grid.any() and not grid.all()
     with pytest.raises(ValueError, match="axes"):
         reachable_grid(IMIDAS, [0, 0, 0], [np.zeros(3), np.zeros(3)])
+
+
+def _point_segment_distance(x, a, b):
+    """Distance from point x to the segment a-b, by projection (independent of Ericson)."""
+    d = b - a
+    s = np.clip(np.dot(x - a, d) / np.dot(d, d), 0.0, 1.0) if np.dot(d, d) > 0 else 0.0
+    return np.linalg.norm(a + s * d - x)
+
+
+@settings(max_examples=30, deadline=None)
+@given(zero_length_cases())
+def test_a_leg_of_zero_length_is_a_point_for_interference(case):
+    design, _, pose = case
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        gaps = leg_clearances(design, pose)
+        report = check_limits(design, pose)
+    A = platform_anchors(design.platform_points, pose)
+    B = design.base_points
+    for k, (i, j) in enumerate(LEG_PAIRS):
+        if np.array_equal(A[i], B[i]):
+            expected = _point_segment_distance(B[i], B[j], A[j])
+        elif np.array_equal(A[j], B[j]):
+            expected = _point_segment_distance(B[j], B[i], A[i])
+        else:
+            expected = segment_distance(B[i], A[i], B[j], A[j])
+        assert gaps[k] == pytest.approx(expected, rel=1e-9, abs=1e-9)
+    assert not report.ok[0]

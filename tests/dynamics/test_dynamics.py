@@ -1,11 +1,13 @@
 """Inverse dynamics: Lagrange-Euler against Newton-Euler, energy balance, rest, mass matrix."""
 
+import warnings
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.integrate import cumulative_trapezoid, simpson
-from support import DEFAULT, IMIDAS, random_poses, well_posed
+from support import DEFAULT, IMIDAS, random_poses, well_posed, zero_length_cases
 from test_statics import MM, _random_massprops
 
 from hybridpm import forward_jacobian, inverse_kinematics
@@ -22,6 +24,7 @@ from hybridpm.dynamics.massprops import LegBody, MassProperties, RigidBody
 from hybridpm.dynamics.statics import holding_efforts
 from hybridpm.kinematics.inverse import leg_vectors
 from hybridpm.kinematics.trajectory import Trajectory, hold, quintic
+from hybridpm.model.legs import ACTUATOR_LEGS
 from hybridpm.model.pose import rotation_matrix
 from hybridpm.model.units import si_design, si_linear
 
@@ -328,3 +331,27 @@ def test_combined_body_uses_the_parallel_axis_theorem():
     np.testing.assert_allclose(both.inertia, np.diag([1, 2 + 4, 3 + 4]))
     plate = RigidBody.triangular_plate(8.0, 1.5)
     np.testing.assert_allclose(np.diag(plate.inertia), [8 * 2.25 / 8, 8 * 2.25 / 8, 8 * 2.25 / 4])
+
+
+@settings(max_examples=15, deadline=None)
+@given(zero_length_cases(), st.sampled_from(["newton-euler", "lagrange"]))
+def test_a_motion_through_a_leg_of_zero_length_is_refused_without_warnings(case, method):
+    design, _, pose = case
+    unit = 1.0  # metres per design unit: the SI legs stay exactly of zero length
+    zero = np.all(leg_vectors(design, pose)[ACTUATOR_LEGS] == 0.0, axis=1)
+    mp = MassProperties.of_design(design, 50.0, length_unit=unit)
+    motion = quintic(pose, design.reset_pose, 1.0, 11)
+    twists = np.zeros((2, 6))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        _, rates, _ = actuator_motion(
+            design, np.stack([pose, design.reset_pose]), twists, twists, unit
+        )
+        if zero[3:].any():  # no direction for a piston leg: J_x is not finite
+            with pytest.raises(ValueError, match="singular pose"):
+                inverse_dynamics(design, mp, motion, unit, method=method)
+            with pytest.raises(np.linalg.LinAlgError):
+                holding_efforts(design, mp, pose, length_unit=unit)
+    # The rate of an actuator whose leg has zero length is undefined, the others are not.
+    assert np.isnan(rates[0, zero]).all() and np.isfinite(rates[0, ~zero]).all()
+    assert np.isfinite(rates[1]).all()

@@ -1,9 +1,18 @@
 """Closed-form inverse kinematics, leg joints and reachability."""
 
+import warnings
+
 import numpy as np
 import pytest
-from hypothesis import given
-from support import DEFAULT, IMIDAS, perturbed, random_poses, reachable_poses
+from hypothesis import given, settings
+from support import (
+    DEFAULT,
+    IMIDAS,
+    perturbed,
+    random_poses,
+    reachable_poses,
+    zero_length_cases,
+)
 
 from hybridpm import Design, inverse_kinematics, leg_joints, reachability
 from hybridpm.kinematics.inverse import LIMIT_NAMES, sphere_angles
@@ -159,3 +168,17 @@ def test_legs_of_zero_length_violate_their_cone_without_warnings():
     assert len(cones) == 6 and all(np.isnan(v.value) for v in cones)
     assert cones[0].reason() == "Leg 1 spherical joint: undefined (the leg has zero length)"
     assert np.isnan(sphere_angles(DEFAULT, np.zeros(6))).all()
+
+
+@settings(max_examples=30, deadline=None)
+@given(zero_length_cases())
+def test_a_leg_of_zero_length_is_reported_violating_without_warnings(case):
+    design, leg, pose = case
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        reach = reachability(design, np.stack([pose, design.reset_pose]))
+        cones = sphere_angles(design, pose)
+    assert not reach.ok[0] and reach.ok[1]
+    assert reach.legs(0)[leg] and reach.violations[f"Leg {leg + 1} spherical joint"][0]
+    assert np.isnan(cones[leg])
+    assert f"Leg {leg + 1} spherical joint: undefined (the leg has zero length)" in reach.reasons(0)

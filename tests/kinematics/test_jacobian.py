@@ -1,9 +1,12 @@
 """Jacobians against finite differences, velocity round trips and singularity classes."""
 
+import warnings
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
-from support import DEFAULT, IMIDAS, random_poses, reachable_poses
+from hypothesis import strategies as st
+from support import DEFAULT, IMIDAS, perturbed, random_poses, reachable_poses, zero_length_cases
 
 from hybridpm import (
     conditioning,
@@ -16,13 +19,18 @@ from hybridpm import (
     inverse_velocity,
     singularity,
 )
+from hybridpm.kinematics.inverse import leg_vectors
 from hybridpm.kinematics.jacobian import (
+    SINGULARITY_CLASSES,
+    SINGULARITY_TOL,
     LegState,
     constraint_residuals,
+    homogeneous_jacobian,
     motor_normals,
     pose_rate_from_twist,
     twist_from_pose_rate,
 )
+from hybridpm.model.legs import ACTUATOR_LEGS
 from hybridpm.model.pose import euler_rate_matrix, platform_anchors
 
 
@@ -164,3 +172,68 @@ def test_degenerate_poses_count_as_singular():
     inv_cond, smin = conditioning(DEFAULT, poses)
     assert inv_cond.tolist() == [0.0, 0.0] or (inv_cond[0] == 0.0 and inv_cond[1] < 1e-9)
     assert smin[0] == 0.0
+
+
+@settings(max_examples=40, deadline=None)
+@given(zero_length_cases())
+def test_a_leg_of_zero_length_is_singular_without_warnings(case):
+    design, _, pose = case
+    batch = np.stack([pose, design.reset_pose])
+    # Independent route: which actuator rows have a leg vector of exactly zero.
+    zero = np.all(leg_vectors(design, pose)[ACTUATOR_LEGS] == 0.0, axis=1)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        kinds = singularity(design, batch)
+        inv_cond, smin = conditioning(design, batch)
+        jinv = inverse_jacobian(design, batch)
+        h = homogeneous_jacobian(design, batch)
+        if zero[3:].any():
+            for solve in (
+                lambda: forward_jacobian(design, pose),
+                lambda: forward_velocity(design, batch, np.ones((2, 6))),
+            ):
+                with pytest.raises(np.linalg.LinAlgError):
+                    solve()
+        else:
+            # J_x is regular: the rate of a motor whose anchor is on its axis moves nothing.
+            assert np.all(forward_jacobian(design, pose)[:, np.flatnonzero(zero)] == 0.0)
+    # A piston leg has no direction (J_x), a motor leg's anchor is on its axis (J_q = 0).
+    first, second = kinds[0] in ("first kind", "combined"), kinds[0] in ("second kind", "combined")
+    assert (first or not zero[3:].any()) and (second or not zero[:3].any())
+    assert inv_cond[0] == 0.0 and smin[0] == 0.0
+    assert not np.isfinite(jinv[0, zero]).all() and not np.isfinite(h[0, zero]).all()
+    # The regular pose of the same batch is untouched.
+    assert kinds[1] == singularity(design, design.reset_pose)
+    assert inv_cond[1] == conditioning(design, design.reset_pose)[0] > 0
+    np.testing.assert_array_equal(jinv[1], inverse_jacobian(design, design.reset_pose))
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    st.floats(-2000, 2000),
+    st.floats(-2000, 2000),
+    st.lists(st.floats(-np.pi, np.pi), min_size=3, max_size=3),
+    st.booleans(),
+)
+def test_poses_in_the_base_plane_give_no_warnings(x, y, angles, built):
+    design = perturbed(DEFAULT, 7) if built else DEFAULT
+    poses = np.array([[x, y, 0.0, *angles], [0.0, 0, 0, 0, 0, 0], [x, y, 0.0, 0, 0, 0]])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        jx, jq = constraint_jacobians(design, poses)
+        kinds = singularity(design, poses)
+        inv_cond, _ = conditioning(design, poses)
+        inverse_jacobian(design, poses)
+    # Independent route for the class: singular values of J_x and the motor entries of J_q.
+    for i, kind in enumerate(kinds):
+        finite = np.all(np.isfinite(jx[i]))
+        if finite:
+            jx_h = jx[i].copy()
+            jx_h[:, 3:] /= design.characteristic_length
+            sv = np.linalg.svd(jx_h, compute_uv=False)
+            first = sv[-1] < SINGULARITY_TOL * sv[0]
+        else:
+            first = True
+        second = np.min(np.abs(jq[i, :3])) < SINGULARITY_TOL * design.characteristic_length
+        assert kind == SINGULARITY_CLASSES[int(first) + 2 * int(second)]
+        assert (inv_cond[i] == 0.0) or (finite and np.all(jq[i] != 0))

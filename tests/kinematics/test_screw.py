@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from support import DEFAULT, IMIDAS, random_poses, reachable_poses
 
@@ -44,6 +44,10 @@ def test_recurrent_screw_keeps_the_dual_angle(alpha, a, seed):
 
 
 @given(reachable_poses())
+@example(
+    pose=np.array([ 6.94767257e-300, -4.03145524e+002,  1.40000000e+003,
+            6.94767257e-300, -1.17549435e-038,  3.69163101e-001]),
+).via('discovered failure')
 def test_branch_screws_are_the_leg_model_of_eq_4_1(pose):
     a13, a24, a35 = leg_joints(DEFAULT, pose).T
     E = branch_screws(DEFAULT, a13, a24, a35)
