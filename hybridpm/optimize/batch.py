@@ -44,6 +44,7 @@ MEASURES = (
     "peak_force",
     "position_error",
     "orientation_error",
+    "stiffness",
 )
 #: (design, pose) pairs per chunk: the temporaries of a chunk stay in the cache.
 CHUNK = 16384
@@ -69,7 +70,8 @@ class Prepared:
     """
 
     task: object
-    needs: frozenset  # what the task needs: "conditioning", "efforts", "speeds", "accuracy"
+    # What the task needs: "conditioning", "efforts", "speeds", "accuracy", "stiffness".
+    needs: frozenset
     rotation: np.ndarray
     position: np.ndarray
     groups: PoseGroups
@@ -120,6 +122,8 @@ def prepare(task, measures) -> Prepared:
         needs.add("speeds")
     if {"position_error", "orientation_error"} & set(measures):
         needs.add("accuracy")
+    if "stiffness" in measures or req.min_stiffness > 0:
+        needs.add("stiffness")
     poses = task.poses
     R = rotation_matrix(poses)
     motion = _motion_data(task, R) if needs & {"efforts", "speeds"} else {}
@@ -478,6 +482,8 @@ class _Measures:
         )
         self.blocks = tuple(b for b in ("position", "orientation") if f"{b}_error" in measures)
         self.errors = {b: _Running(count) for b in self.blocks}
+        # The largest compliance over the poses: 1 / the weakest stiffness.
+        self.compliance = _Running(count) if "stiffness" in needs else None
 
     def add(self, chunk: Chunk, live: np.ndarray, sl: slice, groups: np.ndarray) -> None:
         prepared, needs = self.prepared, self.prepared.needs
@@ -509,6 +515,10 @@ class _Measures:
                 self.blocks, chunk.accuracy(prepared.task, self.blocks), strict=True
             ):
                 self.errors[block].add(values.reshape(live.size, size), sl.start, live)
+        if self.compliance is not None:
+            task = prepared.task
+            values = chunk.compliance(task.motor_stiffness, task.piston_stiffness)
+            self.compliance.add(values.reshape(live.size, size), sl.start, live)
 
     def finish(self, result: BatchResult, rows: np.ndarray, good: np.ndarray) -> None:
         """Measures and violations of the designs ``good`` (reachable at every pose)."""
@@ -534,6 +544,15 @@ class _Measures:
             if f"peak_{key}" in self.measures:
                 result.measures[f"peak_{key}"][0][out] = peak.value[good]
                 result.measures[f"peak_{key}"][1][out] = peak.index[good]
+        if self.compliance is not None:
+            # N/mm; 0 where a pose is singular (the compliance is not finite there).
+            weakest = _S / self.compliance.value[good]
+            if req.min_stiffness > 0:
+                violation = np.maximum(0.0, 1.0 - weakest / req.min_stiffness)
+                result.violations[out, REQUIREMENTS.index("min_stiffness")] = violation
+            if "stiffness" in self.measures:
+                result.measures["stiffness"][0][out] = weakest
+                result.measures["stiffness"][1][out] = self.compliance.index[good]
         for block in self.blocks:
             values = self.errors[block].value[good]
             name = f"{block}_error"

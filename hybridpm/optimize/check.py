@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..analysis.accuracy import ErrorEllipsoid, error_ellipsoid
+from ..analysis.compliance import min_stiffness
 from ..analysis.limits import LimitReport, check_limits
 from ..analysis.reachable import reachable_mask
 from ..analysis.workspace import constant_orientation_workspace
@@ -35,6 +36,7 @@ REQUIREMENTS = (
     "max_force",
     "max_motor_speed",
     "max_piston_speed",
+    "min_stiffness",
 )
 
 
@@ -53,6 +55,10 @@ class DesignCheck:
         efforts, zero speeds) at every other pose.
     ellipsoid : ErrorEllipsoid
         :func:`hybridpm.analysis.accuracy.error_ellipsoid` at every pose.
+    translational_stiffness : (N,)
+        The weakest translational stiffness (N/m) of the unloaded platform held by the
+        task's actuator springs (:func:`hybridpm.analysis.compliance.min_stiffness`), 0
+        at a singular pose.
     volume : float
         Constant-orientation workspace volume (m^3) at the task's orientation.
     """
@@ -112,6 +118,20 @@ class DesignCheck:
         return error_ellipsoid(self.design, task.poses, task.motor_sigma, task.piston_sigma)
 
     @cached_property
+    def translational_stiffness(self) -> np.ndarray:
+        task = self.task
+        weakest = min_stiffness(
+            self.design,
+            task.poses,
+            task.motor_stiffness,
+            task.piston_stiffness,
+            length_scale("mm"),
+        )[0]
+        # NaN at a second-kind singularity (K infinite along the motor leg, the motor
+        # free): no stiffness to count on there, the worst value.
+        return np.nan_to_num(np.atleast_1d(weakest), nan=0.0)
+
+    @cached_property
     def volume(self) -> float:
         task = self.task
         ws = constant_orientation_workspace(
@@ -145,4 +165,7 @@ class DesignCheck:
         ):
             if math.isfinite(limit):
                 out[name] = max(0.0, float(np.max(np.abs(values()))) / limit - 1.0)
+        if req.min_stiffness > 0:
+            worst = float(np.min(self.translational_stiffness)) * length_scale("mm")
+            out["min_stiffness"] = max(0.0, 1.0 - worst / req.min_stiffness)
         return out

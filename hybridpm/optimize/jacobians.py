@@ -13,6 +13,10 @@ actuator speeds and accuracy, written out entry by entry (:mod:`.algebra`).
   diag(L, L, L, 1/s, 1/s, 1/s) Q^-1 H (s f, m / L), solved by the Cholesky factor of Q.
 - Accuracy: rows of the forward Jacobian J = S_c H^-1 diag(L, L, L, 1, 1, 1), with
   H^-1 = H^T Q^-1, and the largest eigenvalue of the 3 x 3 error covariance in closed form.
+- Stiffness: the unloaded K = A^T diag(k) A (A = J^-1 in SI) has the compliance K^-1 =
+  J diag(1/k) J^T, whose translational block is the inverse of the translational stiffness
+  (the Schur complement of :mod:`hybridpm.analysis.compliance`): the weakest stiffness is
+  1 / its largest eigenvalue, the accuracy covariance with sigma^2 = 1/k.
 """
 
 from __future__ import annotations
@@ -137,20 +141,29 @@ class Chunk:
         """Largest 1-sigma position (mm) and orientation (rad) semi-axes (M,) of the
         ``blocks`` asked for ("position", "orientation")."""
         sigma = np.array([task.motor_sigma] * 3 + [task.piston_sigma] * 3)
+        return [np.sqrt(np.clip(self._largest_variance(sigma, b), 0.0, None)) for b in blocks]
+
+    def compliance(self, motor: float, piston: float) -> np.ndarray:
+        """Largest translational compliance (m/N) (M,) of the unloaded platform held by
+        motors of stiffness ``motor`` (N m/rad) and pistons ``piston`` (N/m): 1 / the
+        weakest translational stiffness; inf or NaN at a singular pose."""
+        # J's motor columns in m/rad are s times those in mm/rad; its piston columns and
+        # position rows are the same in m and in mm.
+        sigma = np.array([_S / np.sqrt(motor)] * 3 + [1.0 / np.sqrt(piston)] * 3)
+        return self._largest_variance(sigma, "position")
+
+    def _largest_variance(self, sigma: np.ndarray, block: str) -> np.ndarray:
+        """Largest eigenvalue (M,) of J_b diag(sigma^2) J_b^T for the position or the
+        orientation rows J_b of the forward Jacobian (mm, rad), actuator sigmas (6,)."""
         scale = np.where(np.arange(6)[:, None] < 3, self.L * sigma[:, None], sigma[:, None])
-        out = []
-        for block in blocks:
-            columns = range(0, 3) if block == "position" else range(3, 6)
-            # Row c of H^-1 = (Q^-1 H[:, c])^T; the orientation rows of J are those of
-            # H^-1 divided by L.
-            js = [cho_solve(self.factor, self.H[:, c]) * scale for c in columns]
-            if block == "orientation":
-                js = [j / self.L for j in js]
-            cov = {
-                (i, j): np.einsum("km,km->m", js[i], js[j]) for i in range(3) for j in range(i, 3)
-            }
-            out.append(np.sqrt(np.clip(largest_eigenvalue3(cov), 0.0, None)))
-        return out
+        columns = range(0, 3) if block == "position" else range(3, 6)
+        # Row c of H^-1 = (Q^-1 H[:, c])^T; the orientation rows of J are those of H^-1
+        # divided by L.
+        js = [cho_solve(self.factor, self.H[:, c]) * scale for c in columns]
+        if block == "orientation":
+            js = [j / self.L for j in js]
+        cov = {(i, j): np.einsum("km,km->m", js[i], js[j]) for i in range(3) for j in range(i, 3)}
+        return largest_eigenvalue3(cov)
 
 
 def proved_near(center: Chunk, norm_p, rho, spread, required: float) -> np.ndarray:

@@ -6,8 +6,7 @@ functions.  Objectives the batch evaluation of :mod:`hybridpm.optimize.batch` kn
 name their *fast* measure there; the others are computed design by design through the
 reference, so a new objective is one entry in :data:`OBJECTIVES`, e.g.::
 
-    "stiffness": Objective("stiffness", "max", "N/mm", "worst stiffness",
-                           lambda c: worst_of(stiffness(c.design, c.task.poses), "min")),
+    Objective("volume", "max", "m^3", "workspace volume", lambda c: (c.volume, None))
 """
 
 from __future__ import annotations
@@ -18,6 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..model.units import length_scale
 from .check import DesignCheck
 
 
@@ -76,6 +76,10 @@ def _peak(columns: slice) -> Callable[[DesignCheck], tuple[float, int]]:
     return peak
 
 
+def _stiffness(check: DesignCheck) -> tuple[float, int]:
+    return worst_of(check.translational_stiffness * length_scale("mm"), "min")
+
+
 def _orientation_error(check: DesignCheck) -> tuple[float, int]:
     value, index = worst_of(check.ellipsoid.orientation_axes[:, 0], "max")
     return math.degrees(value), index
@@ -113,6 +117,14 @@ OBJECTIVES: dict[str, Objective] = {
             "worst 1-sigma orientation error",
             _orientation_error,
             "orientation_error",
+        ),
+        Objective(
+            "stiffness",
+            "max",
+            "N/mm",
+            "weakest translational stiffness",
+            _stiffness,
+            "stiffness",
         ),
         Objective(
             "workspace_volume",

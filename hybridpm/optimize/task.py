@@ -21,6 +21,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from ..analysis.elastic import DEFAULT_MOTOR_STIFFNESS, DEFAULT_PISTON_STIFFNESS
 from ..analysis.orientation import tilt_poses
 from ..dynamics.massprops import MassProperties
 from ..io.textfile import read_capped
@@ -73,6 +74,7 @@ _TOP_LEVEL = (
     "fixed",
     "objectives",
     "accuracy",
+    "stiffness",
     "workspace_volume",
     "search",
     "units",
@@ -137,6 +139,7 @@ class Requirements:
     max_force: float = math.inf  # N
     max_motor_speed: float = math.inf  # rad/s
     max_piston_speed: float = math.inf  # m/s
+    min_stiffness: float = 0.0  # N/mm, the weakest translational stiffness (unloaded)
 
     def checked_design(self, design: Design) -> Design:
         """``design`` with its actuator ranges narrowed by the margins (for reachability)."""
@@ -200,6 +203,8 @@ class Task:
     requirements: Requirements = field(default_factory=Requirements)
     motor_sigma: float = math.radians(DEFAULT_MOTOR_SIGMA_DEG)
     piston_sigma: float = DEFAULT_PISTON_SIGMA_MM
+    motor_stiffness: float = DEFAULT_MOTOR_STIFFNESS  # N m/rad
+    piston_stiffness: float = DEFAULT_PISTON_STIFFNESS  # N/m
     volume_orientation: tuple = (0.0, 0.0, 0.0)
     volume_resolution: int = DEFAULT_VOLUME_RESOLUTION
     population: int = DEFAULT_POPULATION
@@ -343,6 +348,7 @@ def parse_task(data: dict, folder: str | os.PathLike | None = None) -> Task:
         load=load,
         requirements=requirements,
         **_accuracy(data.get("accuracy", {})),
+        **_stiffness(data.get("stiffness", {})),
         **_volume(data.get("workspace_volume", {})),
         **_search(data.get("search", {})),
         name=_text("name", data.get("name", "task")),
@@ -706,6 +712,7 @@ def _requirements(value) -> Requirements:
         "max_force",
         "max_motor_speed",
         "max_piston_speed",
+        "min_stiffness",
     )
     req = _section("requirements", value, known)
     out = {}
@@ -716,6 +723,10 @@ def _requirements(value) -> Requirements:
             "inverse condition number",
             0.0,
             1.0,
+        )
+    if "min_stiffness" in req:
+        out["min_stiffness"] = _number(
+            "requirements.min_stiffness", req["min_stiffness"], "N/mm", 0.0
         )
     if "leg_radius" in req:
         out["leg_radius"] = _number("requirements.leg_radius", req["leg_radius"], "mm", 0.0)
@@ -766,6 +777,18 @@ def _accuracy(value) -> dict:
         ),
         "piston_sigma": _number(
             "accuracy.piston_sigma", acc.get("piston_sigma", DEFAULT_PISTON_SIGMA_MM), "mm", 0.0
+        ),
+    }
+
+
+def _stiffness(value) -> dict:
+    k = _section("stiffness", value, ("motor", "piston"))
+    return {
+        "motor_stiffness": _positive(
+            "stiffness.motor", k.get("motor", DEFAULT_MOTOR_STIFFNESS), "N m/rad"
+        ),
+        "piston_stiffness": _positive(
+            "stiffness.piston", k.get("piston", DEFAULT_PISTON_STIFFNESS), "N/m"
         ),
     }
 

@@ -26,7 +26,12 @@ TASK = {
         "motor_inertia": 0.5,
         "rod_mass": 3,
     },
-    "requirements": {"min_conditioning": 0.3, "max_motor_speed": 0.3, "max_force": 900},
+    "requirements": {
+        "min_conditioning": 0.3,
+        "max_motor_speed": 0.3,
+        "max_force": 900,
+        "min_stiffness": 113000,
+    },
     "variables": {"inner_radius": [500, 1500], "outer_radius": [800, 2500]},
     "objectives": list(MEASURES),
 }
@@ -96,6 +101,8 @@ def _at_pose(name: str, check: DesignCheck, pose: int) -> float:
         return np.max(np.abs(check.efforts[pose, 3:]))
     if name == "position_error":
         return check.ellipsoid.position_axes[pose, 0]
+    if name == "stiffness":
+        return check.translational_stiffness[pose] * 1e-3  # N/mm
     return np.degrees(check.ellipsoid.orientation_axes[pose, 0])
 
 

@@ -7,6 +7,7 @@ import threading
 import numpy as np
 import pytest
 
+from hybridpm.analysis.compliance import min_stiffness
 from hybridpm.analysis.limits import check_limits
 from hybridpm.kinematics.jacobian import conditioning
 from hybridpm.optimize import OBJECTIVES, DesignCheck, load_task, optimize
@@ -93,3 +94,46 @@ def test_a_cancelled_search_stops_and_says_so():
     result = optimize(task, workers=1, progress=progress, cancel=stop)
     assert result.cancelled and result.evaluations < 8 * 50
     assert len(result.front) == 1  # the best of the last finished generation
+
+
+def _grid_best(task, inner, outer, value):
+    """The feasible grid design with the smallest ``value(check)`` (brute force)."""
+    best, where = np.inf, None
+    for a in inner:
+        for b in outer:
+            if b <= a:
+                continue
+            check = DesignCheck(task.design([a, b]), task)
+            if any(v > 0 for v in check.violations().values()):
+                continue
+            if value(check) < best:
+                best, where = value(check), (a, b)
+    return best, where
+
+
+def test_a_stiffness_requirement_is_honoured_and_binds():
+    spec = {
+        **BEST_CONDITIONING,
+        "requirements": {"min_conditioning": 0.05, "min_stiffness": 106300},
+        "stiffness": {"motor": 4e8, "piston": 1e8},
+        "objectives": ["footprint"],
+    }
+    task = load_task(spec)
+    free = load_task({**spec, "requirements": {"min_conditioning": 0.05}})
+    inner, outer = np.linspace(500, 1500, 11), np.linspace(800, 2500, 18)
+    best, where = _grid_best(task, inner, outer, lambda c: c.design.outer_radius)
+    unbound, _ = _grid_best(free, inner, outer, lambda c: c.design.outer_radius)
+    assert unbound < best  # the requirement excludes the smallest designs
+    found = optimize(task, workers=1).front[0]
+    # Independent route: the core's weakest stiffness pose by pose (N/m -> N/mm).
+    weakest = min_stiffness(found.design, task.poses, 4e8, 1e8, 1e-3)[0]
+    assert found.feasible and np.all(weakest * 1e-3 >= 106300)
+    assert abs(found.design.outer_radius - where[1]) <= outer[1] - outer[0]
+
+
+def test_stiffness_as_an_objective_is_the_weakest_over_the_task():
+    task = load_task({**BEST_CONDITIONING, "objectives": ["stiffness"]}).with_search(12, 6, 2)
+    found = optimize(task, workers=1).front[0]
+    weakest = min_stiffness(found.design, task.poses, 4e8, 1e8, 1e-3)[0] * 1e-3
+    assert found.objectives["stiffness"] == pytest.approx(weakest.min(), rel=1e-12)
+    assert found.worst_poses["stiffness"] == int(np.argmin(weakest))

@@ -31,6 +31,14 @@ def test_the_smallest_task_file_works_as_written():
     d = task.design([900.0, 1600.0])
     assert (d.inner_radius, d.outer_radius, d.stroke, d.platform_outer) == (900, 1600, 2000, 1600)
     assert load_task(json.dumps(SMALLEST).encode()).objectives == task.objectives
+    # The documented defaults of the stiffness inputs (docs/optimize.md).
+    assert (task.motor_stiffness, task.piston_stiffness) == (4e8, 1e8)
+    assert task.requirements.min_stiffness == 0.0
+    given = load_task(
+        {**SMALLEST, "stiffness": {"motor": 2e8}, "requirements": {"min_stiffness": 5}}
+    )
+    assert (given.motor_stiffness, given.piston_stiffness) == (2e8, 1e8)
+    assert given.requirements.min_stiffness == 5.0
 
 
 def test_every_pose_source_lands_in_the_task(tmp_path):
@@ -103,6 +111,10 @@ def test_a_task_built_from_a_recording_and_workspace_settings():
         ({"requirements": {"min_conditioning": "0.05"}}, "requirements.min_conditioning", "number"),
         ({"requirements": {"max_torque": "500 Nm"}}, "requirements.max_torque", "(N m)"),
         ({"requirements": {"stiffness": 1}}, "requirements.stiffness", "unknown field"),
+        ({"requirements": {"min_stiffness": -1}}, "requirements.min_stiffness", "(N/mm)"),
+        ({"stiffness": {"motor": 0}}, "stiffness.motor", "positive (N m/rad)"),
+        ({"stiffness": {"piston": "1e8"}}, "stiffness.piston", "number (N/m)"),
+        ({"stiffness": {"rod": 1}}, "stiffness.rod", "unknown field"),
         ({"variables": {"inner_radius": [1500, 500]}}, "variables.inner_radius", "empty bounds"),
         ({"variables": {"inner_radius": [-5, 500]}}, "variables.inner_radius[0]", "positive"),
         (
