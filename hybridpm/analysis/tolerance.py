@@ -18,11 +18,15 @@ covariance of e is J diag(sigma^2) J^T, the error ellipsoid of
 Samples are quasi-random: scrambled Sobol points (:mod:`scipy.stats.qmc`) mapped to a normal
 distribution (tolerance = standard deviation) or a uniform one (tolerance = half-width).
 
-**Seam for the distributed engine.**  :func:`tolerance_batch` computes everything for one
+**On the distributed engine.**  :func:`tolerance_batch` computes everything for one
 chunk of task poses and the full sample set; :func:`combine` joins chunks (per-pose results
-are concatenated, per-sample worst errors maximised, sensitivities summed).  A worker needs
-only (design, pose chunk, tolerances, count, distribution, seed): :func:`tolerance_samples`
-regenerates the same samples everywhere.
+are concatenated, per-sample worst errors maximised, sensitivities summed), which is exact:
+every pose sees every sample.  :func:`tolerance_study` maps :func:`study_batch` over fixed
+chunks of the poses on an :class:`hybridpm.engine.Engine` (this process by default, a
+local or an external dask cluster), with progress and cancellation; a worker receives only
+the :class:`StudySpec` and regenerates the samples once (:func:`tolerance_samples` gives
+the same ones everywhere), so every engine gives the same result.  The exact route is in
+:mod:`.tolerance_exact`.
 """
 
 from __future__ import annotations
@@ -30,19 +34,21 @@ from __future__ import annotations
 import math
 import threading
 from dataclasses import dataclass
+from functools import cached_property, lru_cache
 
 import numpy as np
 from scipy.special import ndtri
 from scipy.stats import qmc
 
-from ..kinematics.forward import forward_kinematics
-from ..kinematics.inverse import inverse_kinematics
+from ..engine import CancelToken, Engine, Progress
 from ..kinematics.jacobian import forward_jacobian
 from ..model.design import Design
 from ..model.pose import as_batch, rotation_matrix
 from ..model.toolframe import ToolFrame
 from ..parallel import for_chunks
 from .parameters import GeometryParameters
+from .tolerance_exact import exact_pose_errors
+from .tolerance_results import PERCENTILE, ToleranceBatch, ToleranceResult, combine
 
 DISTRIBUTIONS = ("normal", "uniform")
 #: Largest sample count and task size of one study (clean errors instead of MemoryError).
@@ -50,10 +56,12 @@ MAX_SAMPLES = 1_000_000
 MAX_POSES = 100_000
 #: Largest angle tolerance (radians); length tolerances are at most the platform radius.
 MAX_ANGLE_TOLERANCE = math.pi / 4
-#: Percentile reported besides the worst case.
-PERCENTILE = 95.0
 # Poses per chunk: the chunk's errors (6 x poses x samples doubles) stay near 40 MB.
 _CHUNK_VALUES = 5_000_000
+#: (pose, sample) pairs per batch of a study on the engine: enough work to outweigh a
+#: round trip, few enough batches for a useful progress.  Fixed, so that the batches (and
+#: the results) do not depend on the engine.
+BATCH_PAIRS = 20_000_000
 
 
 def tolerance_vector(
@@ -117,12 +125,7 @@ def tolerance_samples(
     of two keeps Sobol's balance.
     """
     tol = np.asarray(tolerances, dtype=float)
-    if distribution not in DISTRIBUTIONS:
-        raise ValueError(
-            f"distribution must be one of {', '.join(DISTRIBUTIONS)}, got {distribution!r}"
-        )
-    if not (isinstance(count, int) and 1 <= count <= MAX_SAMPLES):
-        raise ValueError(f"samples must be an integer in 1..{MAX_SAMPLES}, got {count!r}")
+    _check_sampling(count, distribution)
     u = qmc.Sobol(tol.size, scramble=True, seed=seed).random_base2(
         max(0, math.ceil(math.log2(count)))
     )
@@ -132,6 +135,15 @@ def tolerance_samples(
     else:
         unit = 2.0 * u - 1.0
     return unit * tol
+
+
+def _check_sampling(count, distribution: str) -> None:
+    if distribution not in DISTRIBUTIONS:
+        raise ValueError(
+            f"distribution must be one of {', '.join(DISTRIBUTIONS)}, got {distribution!r}"
+        )
+    if isinstance(count, bool) or not (isinstance(count, int) and 1 <= count <= MAX_SAMPLES):
+        raise ValueError(f"samples must be an integer in 1..{MAX_SAMPLES}, got {count!r}")
 
 
 def sensitivity_matrix(
@@ -149,28 +161,28 @@ def sensitivity_matrix(
     return S
 
 
-@dataclass(frozen=True)
-class ToleranceBatch:
-    """Results of :func:`tolerance_batch` for one chunk of P poses and M samples.
+class SampleSet:
+    """Parameter deviations (M, n) with what every batch needs of them, computed once:
+    the single-precision transpose of the error products and the first two moments."""
 
-    Per pose (P,): ``position_pct``, ``orientation_pct`` (the ``PERCENTILE`` over samples:
-    the smallest sampled error with at least that share of the samples at or below it),
-    ``position_max``, ``orientation_max``; ``mean`` (P, 6), ``covariance`` (P, 6, 6) of the
-    error.  Per sample (M,): ``worst_position``, ``worst_orientation`` over these poses.
-    ``position_variance``, ``orientation_variance`` (n,): each parameter's first-order
-    contribution to the squared error, summed over these poses.  Lengths, radians.
-    """
+    def __init__(self, samples):
+        self.deviations = np.asarray(samples, dtype=float)
+        if self.deviations.ndim != 2:
+            raise ValueError(f"samples must have shape (M, n), got {self.deviations.shape}")
 
-    position_pct: np.ndarray
-    orientation_pct: np.ndarray
-    position_max: np.ndarray
-    orientation_max: np.ndarray
-    mean: np.ndarray
-    covariance: np.ndarray
-    worst_position: np.ndarray
-    worst_orientation: np.ndarray
-    position_variance: np.ndarray
-    orientation_variance: np.ndarray
+    @cached_property
+    def transposed32(self) -> np.ndarray:
+        """The deviations (n, M) in single precision, contiguous."""
+        return np.ascontiguousarray(self.deviations.T, dtype=np.float32)
+
+    @cached_property
+    def mean(self) -> np.ndarray:
+        return self.deviations.mean(axis=0)
+
+    @cached_property
+    def second(self) -> np.ndarray:
+        """The second moment (n, n) E[delta delta^T]."""
+        return self.deviations.T @ self.deviations / len(self.deviations)
 
 
 def tolerance_batch(
@@ -189,13 +201,15 @@ def tolerance_batch(
         The nominal machine (the one the controller's inverse kinematics knows).
     poses : array (P, 6)
         Task poses (platform poses; with ``tool`` the errors are those of its TCP).
-    samples : array (M, n)
-        Parameter deviations (:func:`tolerance_samples`), n = 42 or 48 with ``axes``.
+    samples : array (M, n) or SampleSet
+        Parameter deviations (:func:`tolerance_samples`), n = 42 or 48 with ``axes``; a
+        :class:`SampleSet` of them when several batches share them.
     """
     params = GeometryParameters(design, axes)
     arr, _ = as_batch(poses, 6)
-    dev = np.asarray(samples, dtype=float)
-    if dev.ndim != 2 or dev.shape[1] != params.size:
+    sampled = samples if isinstance(samples, SampleSet) else SampleSet(samples)
+    dev = sampled.deviations
+    if dev.shape[1] != params.size:
         raise ValueError(f"samples must have shape (M, {params.size}), got {dev.shape}")
     if len(arr) > MAX_POSES or dev.shape[0] > MAX_SAMPLES:
         raise ValueError(f"at most {MAX_POSES} poses and {MAX_SAMPLES} samples per batch")
@@ -209,7 +223,7 @@ def tolerance_batch(
     worst = np.zeros((2, M), dtype=np.float32)  # squared, over the poses done so far
     lock = threading.Lock()
     # Single precision for the error matrix (the study's bulk): errors of 1e-7 relative.
-    dev_t = np.ascontiguousarray(dev.T, dtype=np.float32)
+    dev_t = sampled.transposed32
     S32 = S.astype(np.float32)
     rank = min(M - 1, math.ceil(PERCENTILE / 100.0 * M) - 1)
 
@@ -226,8 +240,7 @@ def tolerance_batch(
             out[f"{name}_pct"][s] = np.sqrt(np.partition(sq, rank, axis=1)[:, rank])
 
     for_chunks(work, P, chunk)
-    mean_dev = dev.mean(axis=0)
-    second = dev.T @ dev / M
+    mean_dev, second = sampled.mean, sampled.second
     mean = S @ mean_dev
     # The errors are linear in the samples: their moments follow from the samples' exactly.
     cov = S @ (second - np.outer(mean_dev, mean_dev)) @ np.swapaxes(S, 1, 2)
@@ -244,115 +257,37 @@ def tolerance_batch(
 
 
 @dataclass(frozen=True)
-class ToleranceResult:
-    """A tolerance study over a task (:func:`tolerance_study`, :func:`combine`).
+class StudySpec:
+    """What a worker needs for its batches of a study: the nominal design, the tolerances
+    (n,) as a tuple, the sample count, distribution and seed, ``axes`` and the tool."""
 
-    Attributes
-    ----------
-    batch : ToleranceBatch
-        The per-pose and per-sample results over the whole task.
-    names : tuple of str
-        Parameter names.
-    position_pct, orientation_pct : float
-        ``PERCENTILE`` over the samples of each machine's worst error over the task.
-    position_worst, orientation_worst : float
-        Worst error of any sampled machine anywhere on the task.
-    sensitivities : list of dict
-        Per parameter: ``name``, ``position_share`` and ``orientation_share`` of the
-        first-order squared error over the task (each sums to 1), largest position share
-        first.
-    validation : dict or None
-        From :func:`tolerance_study` with ``validate``: ``samples``, ``poses`` and
-        ``max_difference`` (largest |first-order - exact| error, length or radians
-        combined by the characteristic length) relative to the largest exact error.
-    """
-
-    batch: ToleranceBatch
-    names: tuple[str, ...]
-    position_pct: float
-    orientation_pct: float
-    position_worst: float
-    orientation_worst: float
-    sensitivities: list
-    validation: dict | None = None
+    design: Design
+    tolerances: tuple
+    samples: int
+    distribution: str
+    seed: int
+    axes: bool = False
+    tool: ToolFrame | None = None
 
 
-def combine(
-    names, batches: list[ToleranceBatch], validation: dict | None = None
-) -> ToleranceResult:
-    """Join the batches of consecutive pose chunks (same samples) into one result."""
-    if not batches:
-        raise ValueError("no batches to combine")
-    per_pose = (
-        "position_pct",
-        "orientation_pct",
-        "position_max",
-        "orientation_max",
-        "mean",
-        "covariance",
-    )
-    joined = {k: np.concatenate([getattr(b, k) for b in batches]) for k in per_pose}
-    for k in ("worst_position", "worst_orientation"):
-        joined[k] = np.max([getattr(b, k) for b in batches], axis=0)
-    for k in ("position_variance", "orientation_variance"):
-        joined[k] = np.sum([getattr(b, k) for b in batches], axis=0)
-    batch = ToleranceBatch(**joined)
-    shares = []
-    pos, rot = batch.position_variance, batch.orientation_variance
-    with np.errstate(invalid="ignore", divide="ignore"):
-        pos_share, rot_share = pos / pos.sum(), rot / rot.sum()
-    for j in np.argsort(-pos, kind="stable"):
-        shares.append(
-            {
-                "name": names[j],
-                "position_share": float(pos_share[j]),
-                "orientation_share": float(rot_share[j]),
-            }
-        )
-    return ToleranceResult(
-        batch=batch,
-        names=tuple(names),
-        position_pct=float(np.percentile(batch.worst_position, PERCENTILE)),
-        orientation_pct=float(np.percentile(batch.worst_orientation, PERCENTILE)),
-        position_worst=float(batch.worst_position.max()),
-        orientation_worst=float(batch.worst_orientation.max()),
-        sensitivities=shares,
-        validation=validation,
-    )
+@lru_cache(maxsize=2)
+def _sample_set(tolerances: tuple, count: int, distribution: str, seed: int) -> SampleSet:
+    # Kept per process: a worker generates a study's samples once for all its batches.
+    return SampleSet(tolerance_samples(np.array(tolerances), count, distribution, seed))
 
 
-def exact_pose_errors(
-    design: Design, poses, samples, *, axes: bool = False, tool: ToolFrame | None = None
-) -> np.ndarray:
-    """Exact pose errors (M, P, 6) of the sampled machines: batched FK of each machine
-    driven with the nominal readings of the task poses (NaN where FK fails)."""
-    params = GeometryParameters(design, axes)
-    arr, _ = as_batch(poses, 6)
-    dev = np.asarray(samples, dtype=float)
-    nominal = params.values(design)
-    readings = inverse_kinematics(design, arr)
-    R = rotation_matrix(arr)
-    tcp = np.array(tool.tcp) if tool is not None else np.zeros(3)
-    out = np.empty((dev.shape[0], len(arr), 6))
-    for m, delta in enumerate(dev):
-        fk = forward_kinematics(params.design(nominal + delta), readings, guess=arr)
-        reached = rotation_matrix(np.where(np.isnan(fk.pose), 0.0, fk.pose))
-        out[m, :, :3] = fk.pose[:, :3] + reached @ tcp - arr[:, :3] - R @ tcp
-        turn = np.matmul(reached, np.swapaxes(R, 1, 2))
-        out[m, :, 3:] = _rotation_vectors(turn)
-        out[m, ~fk.converged] = np.nan
-    return out
+def study_batch(poses: np.ndarray, spec: StudySpec) -> ToleranceBatch:
+    """:func:`tolerance_batch` of one chunk of task poses (P, 6) of the study ``spec``:
+    the function the engine maps over the chunks."""
+    sampled = _sample_set(spec.tolerances, spec.samples, spec.distribution, spec.seed)
+    return tolerance_batch(spec.design, poses, sampled, axes=spec.axes, tool=spec.tool)
 
 
-def _rotation_vectors(R: np.ndarray) -> np.ndarray:
-    """Rotation vectors (N, 3) of rotation matrices (N, 3, 3) of small to moderate angles."""
-    axis = np.stack([R[:, 2, 1] - R[:, 1, 2], R[:, 0, 2] - R[:, 2, 0], R[:, 1, 0] - R[:, 0, 1]], 1)
-    sin = 0.5 * np.linalg.norm(axis, axis=1)
-    cos = 0.5 * (np.trace(R, axis1=1, axis2=2) - 1.0)
-    angle = np.arctan2(sin, cos)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        factor = np.where(sin > 1e-12, angle / (2.0 * sin), 0.5)
-    return axis * factor[:, None]
+def study_chunks(poses: np.ndarray, samples: int) -> list[np.ndarray]:
+    """The task poses (P, 6) in the consecutive chunks of a study of ``samples`` machines:
+    about :data:`BATCH_PAIRS` (pose, sample) pairs each."""
+    size = max(1, BATCH_PAIRS // samples)
+    return [poses[start : start + size] for start in range(0, len(poses), size)]
 
 
 def tolerance_study(
@@ -366,28 +301,63 @@ def tolerance_study(
     axes: bool = False,
     tool: ToolFrame | None = None,
     validate: int = 0,
+    engine: Engine | None = None,
+    workers: int | None = 1,
+    scheduler: str | None = None,
+    progress: Progress | None = None,
+    cancel: CancelToken | None = None,
 ) -> ToleranceResult:
-    """Monte Carlo tolerance study of ``design`` over task poses (P, 6), on this machine.
+    """Monte Carlo tolerance study of ``design`` over task poses (P, 6).
 
     ``tolerances`` (n,) from :func:`tolerance_vector`; ``samples`` quasi-random machines;
     ``validate`` > 0 compares the first-order errors of that many samples (at up to 20
-    task poses) with :func:`exact_pose_errors`.  Large studies: run :func:`tolerance_batch`
-    on chunks of the poses elsewhere and :func:`combine` them.
+    task poses) with :func:`~hybridpm.analysis.tolerance_exact.exact_pose_errors`.
+
+    The poses go in chunks of :func:`study_chunks` to ``engine`` (kept open), or to one
+    made from ``workers`` and ``scheduler`` and closed at the end: by default this
+    process (whose chunk threads already use every core), ``workers=N`` a local dask
+    cluster, ``scheduler`` an existing one (see :class:`hybridpm.engine.Engine`).  Every
+    engine gives the same result.  ``progress(poses done, poses in all)`` is called after
+    each chunk (an exception it raises stops the study); a set ``cancel`` token raises
+    :class:`hybridpm.engine.Cancelled`.
     """
     params = GeometryParameters(design, axes)
-    dev = tolerance_samples(tolerances, samples, distribution, seed)
+    tol = np.asarray(tolerances, dtype=float)
+    if tol.shape != (params.size,):
+        raise ValueError(f"tolerances must have shape ({params.size},), got {tol.shape}")
+    _check_sampling(samples, distribution)  # before any engine starts
     arr, _ = as_batch(poses, 6)
-    batch = tolerance_batch(design, arr, dev, axes=axes, tool=tool)
+    if len(arr) > MAX_POSES:
+        raise ValueError(f"at most {MAX_POSES} task poses, got {len(arr)}")
+    spec = StudySpec(design, tuple(tol.tolist()), samples, distribution, seed, axes, tool)
+    chunks = study_chunks(arr, samples)
+    ends = np.cumsum([len(c) for c in chunks])
+
+    def report(done: int, total: int) -> None:
+        progress(int(ends[done - 1]), len(arr))
+
+    own = engine is None
+    if own:
+        engine = Engine(workers=workers, scheduler=scheduler)
+    try:
+        batches = engine.map(
+            study_batch, chunks, spec, progress=report if progress else None, cancel=cancel
+        )
+    finally:
+        if own:
+            engine.close()
     validation = None
     if validate:
+        # The first samples of a Sobol sequence do not depend on how many are drawn.
+        first = tolerance_samples(tol, min(validate, samples), distribution, seed)
         sub = arr[np.linspace(0, len(arr) - 1, min(20, len(arr))).astype(int)]
-        exact = exact_pose_errors(design, sub, dev[:validate], axes=axes, tool=tool)
-        linear = np.einsum("pin,mn->mpi", sensitivity_matrix(params, sub, tool), dev[:validate])
+        exact = exact_pose_errors(design, sub, first, axes=axes, tool=tool)
+        linear = np.einsum("pin,mn->mpi", sensitivity_matrix(params, sub, tool), first)
         weight = np.array([1.0] * 3 + [design.characteristic_length] * 3)
         scale = np.nanmax(np.abs(exact * weight))
         validation = {
-            "samples": int(min(validate, samples)),
+            "samples": len(first),
             "poses": len(sub),
             "max_difference": float(np.nanmax(np.abs((linear - exact) * weight)) / scale),
         }
-    return combine(params.names, [batch], validation)
+    return combine(params.names, batches, validation)

@@ -76,15 +76,17 @@ def add_design_arguments(parser: argparse.ArgumentParser, stroke_required: bool 
     parser.set_defaults(_stroke_required=stroke_required)
 
 
-def add_engine_arguments(parser: argparse.ArgumentParser) -> None:
-    """Where the work runs (:class:`hybridpm.engine.Engine`): local workers or a cluster."""
+def add_engine_arguments(parser: argparse.ArgumentParser, workers: int | None = None) -> None:
+    """Where the work runs (:class:`hybridpm.engine.Engine`): local workers or a cluster;
+    ``workers`` is the default of ``--workers`` (None: one per core)."""
     where = parser.add_mutually_exclusive_group()
+    default = "one per core" if workers is None else f"{workers}"
     where.add_argument(
         "--workers",
         type=int,
-        default=None,
+        default=workers,
         metavar="N",
-        help="worker processes of a local dask cluster (default: one per core; 1: serial)",
+        help=f"worker processes of a local dask cluster (default: {default}; 1: serial)",
     )
     where.add_argument(
         "--scheduler",

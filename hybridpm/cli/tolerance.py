@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
+from typing import TextIO
 
 from ..analysis.calibration import candidate_poses
 from ..analysis.parameters import GeometryParameters
@@ -12,6 +14,7 @@ from ..model.toolframe import platform_from_commands
 from .common import (
     UsageError,
     add_design_arguments,
+    add_engine_arguments,
     add_tool_arguments,
     design_from,
     emit,
@@ -23,7 +26,10 @@ _EPILOG = f"""Tolerances are per coordinate: 1 sigma (normal) or the half-width 
 task is the poses of --trajectory SPEC (the SPEC of hybridpm dynamics, e.g. csv:path.csv)
 or --poses N random reachable poses.  Errors are those of the platform origin, or of the
 tool centre point with --tool (the SPEC's poses are then tool commands).  At most
-{MAX_SAMPLES:,} samples.
+{MAX_SAMPLES:,} samples.  The task's poses go in chunks to this process (the default: its
+threads use every core), to a local dask cluster of --workers N processes, or to an
+existing cluster (--scheduler ADDRESS), as for hybridpm optimize; the result is the same
+on each.
 
 example:
   hybridpm tolerance --design machine.json --base 0.05 --platform 0.05 --motor-offset 0.01 \\
@@ -56,6 +62,7 @@ def register(sub) -> None:
     )
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--top", type=int, default=10, metavar="K", help="sensitivities listed")
+    add_engine_arguments(p, workers=1)
     p.add_argument("--json", action="store_true")
     p.set_defaults(run=_run)
 
@@ -68,6 +75,21 @@ _TOLERANCES = (
     ("piston-offset", "MM", "piston zero offsets"),
     ("axis", "DEG", "motor-axis tilts (adds the axis parameters)"),
 )
+
+
+class StudyBar:
+    """A one-line progress bar of a study on ``stream`` (default: the current stderr)."""
+
+    def __init__(self, stream: TextIO | None = None, width: int = 24):
+        self.stream, self.width = stream, width
+
+    def __call__(self, done: int, total: int) -> None:
+        stream = sys.stderr if self.stream is None else self.stream
+        filled = self.width * done // max(total, 1)
+        bar = "#" * filled + "." * (self.width - filled)
+        end = "\n" if done >= total else ""
+        stream.write(f"\rtolerance [{bar}] {done}/{total} task poses  {end}")
+        stream.flush()
 
 
 def _run(args) -> int:
@@ -83,6 +105,8 @@ def _run(args) -> int:
         piston_offset=args.piston_offset,
         axis=math.radians(args.axis),
     )
+    if args.workers is not None and args.workers < 1:
+        raise UsageError(f"--workers must be at least 1, got {args.workers}")
     if not tol.any():
         raise UsageError("give at least one tolerance (--base, --platform, --motor-offset, ...)")
     if args.trajectory is not None:
@@ -94,6 +118,8 @@ def _run(args) -> int:
     result = tolerance_study(
         design, poses, tol, args.samples, distribution=args.distribution, seed=args.seed,
         axes=axes, tool=tool, validate=max(0, args.validate),
+        workers=None if args.scheduler else args.workers, scheduler=args.scheduler,
+        progress=StudyBar() if sys.stderr.isatty() else None,
     )  # fmt: skip
     top = result.sensitivities[: max(0, args.top)]
     payload = {

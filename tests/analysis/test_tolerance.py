@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import math
+import threading
 
 import numpy as np
 import pytest
 from support import DEFAULT, perturbed
 
+from hybridpm.analysis import tolerance
 from hybridpm.analysis.accuracy import error_ellipsoid
 from hybridpm.analysis.calibration import candidate_poses
 from hybridpm.analysis.parameters import GeometryParameters
@@ -21,6 +23,7 @@ from hybridpm.analysis.tolerance import (
     tolerance_study,
     tolerance_vector,
 )
+from hybridpm.engine import Cancelled, Engine
 from hybridpm.model.toolframe import ToolFrame
 
 PARAMS = GeometryParameters(DEFAULT)
@@ -171,3 +174,75 @@ def test_samples_are_deterministic_and_shaped():
 def test_bad_input_names_the_field(call, needle):
     with pytest.raises(ValueError, match=needle):
         call()
+
+
+STUDY = dict(distribution="uniform", seed=4)
+
+
+def _fields(result):
+    batch = result.batch
+    return {
+        "per_pose": [batch.position_pct, batch.orientation_max, batch.mean, batch.covariance],
+        "per_sample": [batch.worst_position, batch.worst_orientation],
+        "shares": [[s["position_share"] for s in result.sensitivities]],
+    }
+
+
+def test_a_study_in_chunks_on_the_engine_is_the_study_in_one_batch(monkeypatch):
+    # Chunks of 2 poses: 256 samples x 2 poses.
+    monkeypatch.setattr(tolerance, "BATCH_PAIRS", 512)
+    poses = candidate_poses(DEFAULT, 7, seed=2)
+    calls = []
+    chunked = tolerance_study(
+        DEFAULT, poses, TOL, 256, **STUDY, progress=lambda *a: calls.append(a)
+    )
+    assert calls == [(2, 7), (4, 7), (6, 7), (7, 7)]
+    # Independent route: every pose and every sample in one batch.
+    dev = tolerance_samples(TOL, 256, **STUDY)
+    whole = combine(PARAMS.names, [tolerance_batch(DEFAULT, poses, dev)])
+    for kind, values in _fields(chunked).items():
+        for got, expected in zip(values, _fields(whole)[kind], strict=True):
+            np.testing.assert_allclose(got, expected, rtol=1e-6, atol=1e-15, err_msg=kind)
+    assert [s["name"] for s in chunked.sensitivities] == [s["name"] for s in whole.sensitivities]
+    # The validation's few samples are the first of the study's.
+    np.testing.assert_array_equal(tolerance_samples(TOL, 5, **STUDY), dev[:5])
+
+
+def test_a_study_stops_when_cancelled_or_when_its_progress_raises(monkeypatch):
+    monkeypatch.setattr(tolerance, "BATCH_PAIRS", 512)
+    poses = candidate_poses(DEFAULT, 7, seed=2)
+    token = threading.Event()
+    seen = []
+
+    def progress(done, total):
+        seen.append(done)
+        token.set()
+
+    with pytest.raises(Cancelled):
+        tolerance_study(DEFAULT, poses, TOL, 256, progress=progress, cancel=token)
+    assert seen == [2]
+
+    class Stop(Exception):
+        pass
+
+    def stop(done, total):
+        raise Stop
+
+    with pytest.raises(Stop):
+        tolerance_study(DEFAULT, poses, TOL, 256, progress=stop)
+
+
+def test_a_local_cluster_gives_the_serial_result_exactly(monkeypatch):
+    monkeypatch.setattr(tolerance, "BATCH_PAIRS", 2048)
+    design = perturbed(DEFAULT, 3)
+    params = GeometryParameters(design)
+    tol = tolerance_vector(params, base=0.05, piston_offset=0.02)
+    poses = candidate_poses(design, 9, seed=1)
+    serial = tolerance_study(design, poses, tol, 512, seed=6, validate=4)
+    with Engine(workers=2) as engine:
+        assert not engine.serial
+        local = tolerance_study(design, poses, tol, 512, seed=6, validate=4, engine=engine)
+    for kind, values in _fields(local).items():
+        for got, expected in zip(values, _fields(serial)[kind], strict=True):
+            np.testing.assert_array_equal(got, expected, err_msg=kind)
+    assert local.validation == serial.validation

@@ -59,6 +59,7 @@ def test_bad_tolerance_input_is_one_line(capsys):
         (["tolerance", *RADII], "give at least one tolerance"),
         (["tolerance", *RADII, "--base", "0.1", "--samples", "0"], "samples must be an integer"),
         (["tolerance", *RADII, "--base", "-0.1"], "tolerances must be finite numbers >= 0"),
+        (["tolerance", *RADII, "--base", "0.1", "--workers", "0"], "--workers must be at least 1"),
     ):
         code, out, err = run(capsys, *argv)
         assert code == 2 and out == "" and len(err.strip().splitlines()) == 1 and needle in err
