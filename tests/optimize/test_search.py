@@ -23,10 +23,9 @@ BEST_CONDITIONING = {
 }
 
 
-def test_the_best_design_is_within_a_grid_spacing_of_the_brute_force_best():
-    task = load_task(BEST_CONDITIONING)
-    inner, outer = np.linspace(500, 1500, 21), np.linspace(800, 2500, 21)
-    best, where = -np.inf, None
+def _grid_best(task, inner, outer, value):
+    """The feasible grid design with the smallest ``value(check)`` (brute force)."""
+    best, where = np.inf, None
     for a in inner:
         for b in outer:
             if b <= a:
@@ -34,9 +33,16 @@ def test_the_best_design_is_within_a_grid_spacing_of_the_brute_force_best():
             check = DesignCheck(task.design([a, b]), task)
             if any(v > 0 for v in check.violations().values()):
                 continue
-            value = check.inverse_condition.min()
-            if value > best:
-                best, where = value, (a, b)
+            if value(check) < best:
+                best, where = value(check), (a, b)
+    return best, where
+
+
+def test_the_best_design_is_within_a_grid_spacing_of_the_brute_force_best():
+    task = load_task(BEST_CONDITIONING)
+    inner, outer = np.linspace(500, 1500, 21), np.linspace(800, 2500, 21)
+    best, where = _grid_best(task, inner, outer, lambda c: -c.inverse_condition.min())
+    best = -best
     result = optimize(task, workers=1)
     assert len(result.front) == 1
     found = result.front[0]
@@ -94,21 +100,6 @@ def test_a_cancelled_search_stops_and_says_so():
     result = optimize(task, workers=1, progress=progress, cancel=stop)
     assert result.cancelled and result.evaluations < 8 * 50
     assert len(result.front) == 1  # the best of the last finished generation
-
-
-def _grid_best(task, inner, outer, value):
-    """The feasible grid design with the smallest ``value(check)`` (brute force)."""
-    best, where = np.inf, None
-    for a in inner:
-        for b in outer:
-            if b <= a:
-                continue
-            check = DesignCheck(task.design([a, b]), task)
-            if any(v > 0 for v in check.violations().values()):
-                continue
-            if value(check) < best:
-                best, where = value(check), (a, b)
-    return best, where
 
 
 def test_a_stiffness_requirement_is_honoured_and_binds():
