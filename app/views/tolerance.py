@@ -6,10 +6,10 @@ a seed and a task: the Record tab's recording, or a **workspace box**, a grid of
 ``Points per axis``³ positions on a cube of ``Box size`` about the current position, all at
 the current orientation.  Task poses outside the limits or near a singularity are left out
 (their error is not defined), and a recording longer than :data:`MAX_POSES` is thinned
-evenly.  *Run* draws the machines once (:func:`hybridpm.analysis.tolerance.tolerance_samples`)
-and goes through the task in chunks of poses (:func:`~hybridpm.analysis.tolerance.tolerance_batch`,
-joined by :func:`~hybridpm.analysis.tolerance.combine`) in a background job, with progress
-and *Cancel*.  With a tool frame set, the errors are those of its tool centre point.
+evenly.  *Run* runs :func:`hybridpm.analysis.tolerance.tolerance_study` in a background
+job, with progress after each chunk of task poses and *Cancel*: in this process, or for a
+large study (:data:`LARGE_PAIRS`) on the server's shared engine, the dask cluster of the
+design optimisation (one run at a time, the others wait in line).  With a tool frame set, the errors are those of its tool centre point.
 
 The result shows the 95th percentile over the machines of each one's worst error over the
 task and the worst sampled error (mm, deg), and which tolerance contributes most: the share
@@ -18,6 +18,7 @@ of each kind, and of the largest single parameters, in the first-order squared e
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -26,12 +27,11 @@ import viser
 
 from hybridpm.analysis.parameters import GeometryParameters
 from hybridpm.analysis.tolerance import (
+    BATCH_PAIRS,
     DISTRIBUTIONS,
     PERCENTILE,
     ToleranceResult,
-    combine,
-    tolerance_batch,
-    tolerance_samples,
+    tolerance_study,
     tolerance_vector,
 )
 from hybridpm.kinematics.inverse import reachability
@@ -39,6 +39,7 @@ from hybridpm.kinematics.jacobian import conditioning
 from hybridpm.model.design import Design
 from hybridpm.model.toolframe import ToolFrame
 
+from ..shared import SharedEngine
 from .running import RunView
 
 #: Most machines sampled and most task poses of one study in the app.
@@ -52,10 +53,9 @@ DEFAULT_BOX = 200.0
 DEFAULT_BOX_POINTS = 4
 #: Task poses below this inverse condition number are left out (near a singularity).
 MIN_CONDITIONING = 1e-3
-#: Chunks of task poses a study goes through (each a progress step and a chance to
-#: cancel), of at least MIN_CHUNK poses: each chunk repeats the work on the whole sample set.
-CHUNKS = 20
-MIN_CHUNK = 25
+#: Studies of at least this many (task pose, machine) pairs, more than one chunk of the
+#: core's, run on the server's shared engine (the optimisation's dask cluster).
+LARGE_PAIRS = 2 * BATCH_PAIRS
 TASKS = ("Workspace box", "Recording")
 STALE = (
     "**Out of date**: the construction or the tool frame changed since this study; *Run* "
@@ -146,22 +146,24 @@ class Study:
     notes: list = field(default_factory=list)
 
 
-def run_study(study: Study, progress) -> ToleranceResult:
-    """The tolerance study of ``study``: the samples once, the task in at most
-    :data:`CHUNKS` chunks (``progress(done, total)`` between them, raising Cancelled to
-    stop)."""
-    params = GeometryParameters(study.design, study.axes)
-    samples = tolerance_samples(study.tolerances, study.samples, study.distribution, study.seed)
-    count = min(CHUNKS, math.ceil(len(study.poses) / MIN_CHUNK))
-    chunks = np.array_split(study.poses, count)
-    batches = []
-    for done, chunk in enumerate(chunks):
-        progress(done, len(chunks))
-        batches.append(
-            tolerance_batch(study.design, chunk, samples, axes=study.axes, tool=study.tool)
-        )
-    progress(len(chunks), len(chunks))
-    return combine(params.names, batches)
+def run_study(study: Study, shared: SharedEngine, progress) -> ToleranceResult:
+    """The tolerance study of ``study`` (``progress(poses done, poses in all)`` after each
+    chunk, raising Cancelled to stop).  A study of at least :data:`LARGE_PAIRS` (pose,
+    machine) pairs waits for the server's shared engine and runs its chunks there; a smaller
+    one runs in this process (its threads use every core), without waiting."""
+
+    def study_on(engine=None) -> ToleranceResult:
+        return tolerance_study(
+            study.design, study.poses, study.tolerances, study.samples,
+            distribution=study.distribution, seed=study.seed, axes=study.axes,
+            tool=study.tool, engine=engine, progress=progress,
+        )  # fmt: skip
+
+    if len(study.poses) * study.samples < LARGE_PAIRS:
+        return study_on()
+    # Waiting in line reports no progress; a cancelled job's progress raises and leaves it.
+    with shared.turn(lambda: False, lambda ahead: progress(0, len(study.poses))) as engine:
+        return study_on(engine)
 
 
 def usable(design: Design, poses: np.ndarray) -> np.ndarray:
@@ -239,7 +241,9 @@ class ToleranceView(RunView):
                 step=1,
                 hint="grid points along each edge, about the current position",
             )
-        self.add_run_controls(run_study, "tolerance")
+        self.add_run_controls(
+            functools.partial(run_study, shared=self.ctx.shared.engine), "tolerance"
+        )
         self.results = gui.add_markdown("")
         self.shown: Study | None = None
         self.on("design", lambda _: self._mark_stale())
@@ -326,7 +330,12 @@ class ToleranceView(RunView):
 
     # ------------------------------------------------------------ running
     def running_text(self, study: Study) -> str:
-        return f"**Running**: {study.samples:,} machines over {len(study.poses):,} poses ..."
+        where = (
+            " on the server's shared engine (after the run ahead, if any)"
+            if len(study.poses) * study.samples >= LARGE_PAIRS
+            else ""
+        )
+        return f"**Running**: {study.samples:,} machines over {len(study.poses):,} poses{where} ..."
 
     def _done(self, args, result: ToleranceResult) -> None:
         (study,) = args

@@ -16,6 +16,7 @@ from support import DEFAULT, perturbed
 from viser.transforms import SO3
 
 from app.text import plain
+from app.views import tolerance as tolerance_view
 from app.views.construction import RESET_NOTE, ConstructionView
 from app.views.file import FileView
 from app.views.geometry import MAX_BYTES, GeometryView
@@ -538,3 +539,22 @@ def refused_studies_keep_the_previous_results(session):
     assert not view.run() and "no task pose is within the limits" in state.log[-1]
     state.set_pose(pose)
     assert view.result is result
+
+
+def test_a_large_tolerance_study_runs_on_the_shared_engine_with_the_same_result(
+    session, shared, monkeypatch
+):
+    state, view = session.state, session.view(ToleranceView)
+    view.tolerances["base"].value, view.tolerances["piston_offset"].value = 0.05, 0.0
+    view.samples.value, view.box_points.value = 512, 2
+    assert view.run()
+    wait(view.job)
+    local = view.result
+    assert shared.made == []  # a small study stays in this process
+    monkeypatch.setattr(tolerance_view, "LARGE_PAIRS", 1)
+    assert view.run() and "shared engine" in view.status.content
+    wait(view.job)
+    assert len(shared.made) == 1 and view.result is not local
+    for name in ("position_pct", "orientation_pct", "position_worst", "orientation_worst"):
+        assert getattr(view.result, name) == getattr(local, name)
+    assert "Tolerance study of a 200 mm box" in state.log[-1]
