@@ -26,6 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..kinematics.jacobian import constraint_jacobians
 from ..kinematics.trajectory import Trajectory
 from ..model.design import Design
 from ..model.units import DEFAULT_LENGTH_UNIT
@@ -148,5 +149,17 @@ def inverse_dynamics(
         else:
             tau, rates, accels = newton_euler_terms(motion, massprops)
     except np.linalg.LinAlgError:
-        raise ValueError("the trajectory passes a singular pose: J_x is not invertible") from None
+        t = trajectory.times[_first_singular(design, trajectory.poses)]
+        raise ValueError(
+            f"the trajectory passes a singular pose at t = {t:.4g} s: J_x is not invertible"
+        ) from None
     return DynamicsResult(trajectory.times, tau, motion.q, rates, accels)
+
+
+def _first_singular(design: Design, poses: np.ndarray) -> int:
+    """Index of the first pose (N, 6) whose J_x is not finite or not of full rank."""
+    jx, _ = constraint_jacobians(design, poses)
+    finite = np.all(np.isfinite(jx), axis=(1, 2))
+    regular = finite.copy()
+    regular[finite] = np.linalg.matrix_rank(jx[finite]) == 6
+    return int(np.argmin(regular))

@@ -237,7 +237,7 @@ def test_out_of_limits_near_singular_and_singular_motions(session):
     # Onto the base itself: no finite efforts, the previous results stay.
     panel.params["target_position"].value = (0.0, 0.0, 0.0)
     assert not compute_dynamics(panel)
-    assert "no finite efforts at t = 2 s, a singular pose" in panel.message.content
+    assert "passes a singular pose at t = 2 s" in panel.message.content
     assert panel.result is computed
 
 

@@ -348,7 +348,7 @@ def test_a_motion_through_a_leg_of_zero_length_is_refused_without_warnings(case,
             design, np.stack([pose, design.reset_pose]), twists, twists, unit
         )
         if zero[3:].any():  # no direction for a piston leg: J_x is not finite
-            with pytest.raises(ValueError, match="singular pose"):
+            with pytest.raises(ValueError, match="singular pose at t = 0 s"):
                 inverse_dynamics(design, mp, motion, unit, method=method)
             with pytest.raises(np.linalg.LinAlgError):
                 holding_efforts(design, mp, pose, length_unit=unit)

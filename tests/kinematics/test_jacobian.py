@@ -205,7 +205,10 @@ def test_a_leg_of_zero_length_is_singular_without_warnings(case):
     # The regular pose of the same batch is untouched.
     assert kinds[1] == singularity(design, design.reset_pose)
     assert inv_cond[1] == conditioning(design, design.reset_pose)[0] > 0
-    np.testing.assert_array_equal(jinv[1], inverse_jacobian(design, design.reset_pose))
+    # (to rounding: a batch and a single pose may take other BLAS paths)
+    np.testing.assert_allclose(
+        jinv[1], inverse_jacobian(design, design.reset_pose), rtol=1e-12, atol=1e-15
+    )
 
 
 @settings(max_examples=30, deadline=None)
