@@ -1,135 +1,165 @@
-"""Structure-of-arrays algebra of many 6 x 6 matrices at once.
+"""6 x 6 algebra one matrix at a time, compiled: the building blocks of the per-pair
+kernels of :mod:`.jacobians`.
 
-A LAPACK call per 6 x 6 matrix costs microseconds, more than the whole evaluation of a
-(design, pose) pair may, so the batch evaluation keeps M matrices as one (6, 6, M) array
-(entry (i, j) of every matrix is the row A[i, j]; symmetric matrices and triangular factors
-use the lower triangle i >= j) and writes the factorisations out entry by entry.  The sums
-of products are single ``einsum`` calls and every loop writes into its outputs in place:
-a temporary per operation would cost about as much as the operation.
+The routines work on small scratch arrays the caller owns (a kernel allocates them once
+and reuses them pair after pair), so nothing is allocated per matrix.  A 6 x 6 matrix is
+a flat array of 36 entries, row by row: with constant strides the unrolled loops address
+every entry directly.  They are written
+out entry by entry in a fixed order with IEEE arithmetic (no fastmath): the conditioning
+certificates rely on the rounding being that of plain float64 operations.  A division by
+zero gives inf and a square root of a negative number NaN, as in numpy (the ``numpy``
+error model), so a failed factorisation shows in its pivots instead of raising.
+
+:func:`exact_conditioning` is the exception: an eigenproblem per matrix, by LAPACK, for
+the few pairs the certificates leave open.
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+from numba import njit
 
-_LOWER = [(i, j) for i in range(6) for j in range(i + 1)]
-
-
-def _dot(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> np.ndarray:
-    """Sum over the first axis of a * b, for (k, M) arrays, into ``out`` (M,)."""
-    return np.einsum("km,km->m", a, b, out=out)
-
-
-def gram(H: np.ndarray) -> np.ndarray:
-    """Q = H H^T (lower triangle) of matrices H (6, 6, M)."""
-    Q = np.empty_like(H)
-    for i, j in _LOWER:
-        _dot(H[i], H[j], Q[i, j])
-    return Q
+#: Options of every compiled routine: machine code cached on disk next to the module (one
+#: compilation per machine, not per process), numpy's handling of 1 / 0 and sqrt(-1).
+JIT = dict(cache=True, error_model="numpy")
+#: The same for the routines a kernel calls per pair, inlined into it: a call that passes
+#: arrays costs reference counting (atomic operations) on each, more than the routine.
+INLINE = dict(JIT, inline="always")
 
 
-def trace(Q: np.ndarray) -> np.ndarray:
-    """Trace (M,) of matrices (6, 6, M): an upper bound of the largest eigenvalue of a
-    positive semi-definite matrix."""
-    return np.einsum("iim->m", Q)
+@njit(**INLINE)
+def gram(H: np.ndarray, Q: np.ndarray) -> None:
+    """Q = H H^T (both triangles) of H, into Q."""
+    for i in range(6):
+        for j in range(i + 1):
+            s = H[6 * i] * H[6 * j]
+            for c in range(1, 6):
+                s += H[6 * i + c] * H[6 * j + c]
+            Q[6 * i + j] = s
+            Q[6 * j + i] = s
 
 
-def largest_bound(Q: np.ndarray) -> np.ndarray:
-    """A tighter upper bound of lambda_max of symmetric Q (lower triangle; (6, 6, M)):
-    the smaller of Gershgorin's and the Frobenius norm, (M,)."""
-    full = np.abs(symmetric(Q))
-    gershgorin = np.max(np.sum(full, axis=1), axis=0)
-    frobenius = np.sqrt(np.einsum("ijm,ijm->m", full, full))
-    return np.minimum(gershgorin, frobenius)
+@njit(**INLINE)
+def trace(Q: np.ndarray) -> float:
+    """Trace of Q: an upper bound of the largest eigenvalue of a positive
+    semi-definite matrix."""
+    s = Q[0]
+    for i in range(1, 6):
+        s += Q[6 * i + i]
+    return s
 
 
-def symmetric(Q: np.ndarray) -> np.ndarray:
-    """The full matrices (6, 6, M) of lower triangles Q."""
-    full = Q.copy()
-    for i, j in _LOWER:
-        if i != j:
-            full[j, i] = Q[i, j]
-    return full
+@njit(**INLINE)
+def largest_bound(Q: np.ndarray) -> float:
+    """A tighter upper bound of lambda_max of symmetric Q: the smaller of
+    Gershgorin's and the Frobenius norm."""
+    gershgorin, frobenius = 0.0, 0.0
+    for i in range(6):
+        row = 0.0
+        for j in range(6):
+            a = abs(Q[6 * i + j])
+            row += a
+            frobenius += a * a
+        gershgorin = max(gershgorin, row)
+    return min(gershgorin, math.sqrt(frobenius))
 
 
-def cholesky(Q: np.ndarray, shift: np.ndarray | None = None):
-    """Cholesky factor of A = Q - shift I for symmetric Q (lower triangle; (6, 6, M)).
+@njit(**INLINE)
+def cholesky(Q: np.ndarray, shift: float, F: np.ndarray, inv: np.ndarray) -> bool:
+    """Cholesky factor of A = Q - shift I for symmetric Q, into the lower triangle of F
+    and 1 / diag(F) into inv (6,).
 
-    Returns (L (6, 6, M), lower triangle, 1 / diag(L) (6, M), ok (M,)): ok is False where
-    A is not positive definite (or not finite); L is then not meaningful there.  A pivot
-    that is not positive makes its inverse infinite or NaN and every later one with it, so
-    one test at the end finds them.
+    Returns False where A is not positive definite (or not finite); F is then not
+    meaningful.  A pivot that is not positive makes its inverse infinite or NaN and every
+    later one with it, as the solves that use F show.
     """
-    L = np.empty_like(Q)
-    inv = np.empty(Q.shape[1:])
-    with np.errstate(invalid="ignore", divide="ignore"):
-        _factor(Q, shift, L, inv)
-    ok = np.all((inv > 0.0) & (inv < np.inf), axis=0)
-    return L, inv, ok
-
-
-def _factor(Q: np.ndarray, shift, L: np.ndarray, inv: np.ndarray) -> None:
+    ok = True
     for j in range(6):
         for i in range(j, 6):
-            t = L[i, j]
+            s = Q[6 * i + j]
             if j:
-                _dot(L[i, :j], L[j, :j], t)
-                np.subtract(Q[i, j], t, out=t)
-            else:
-                t[:] = Q[i, j]
+                dot = F[6 * i] * F[6 * j]
+                for c in range(1, j):
+                    dot += F[6 * i + c] * F[6 * j + c]
+                s = s - dot
             if i == j:
-                if shift is not None:
-                    t -= shift
-                np.sqrt(t, out=t)
-                np.divide(1.0, t, out=inv[j])
+                s = np.sqrt(s - shift)
+                F[6 * j + j] = s
+                inv[j] = 1.0 / s
+                ok = ok and 0.0 < inv[j] < np.inf
             else:
-                t *= inv[j]
+                F[6 * i + j] = s * inv[j]
+    return ok
 
 
-def cho_solve(factor, x: np.ndarray) -> np.ndarray:
-    """A^-1 x for the factor of :func:`cholesky` and vectors x (6, M) (a new array)."""
-    L, inv, _ = factor
-    w = np.empty(x.shape)
+@njit(**INLINE)
+def lu_transposed(H: np.ndarray, A: np.ndarray, perm: np.ndarray) -> None:
+    """LU factorisation with partial pivoting of H^T, into A (L below
+    the diagonal, unit diagonal implied; U on and above it) and the row order perm (6,).
+    A zero pivot makes the solves infinite or NaN."""
     for i in range(6):
-        if i:
-            _dot(L[i, :i], w[:i], w[i])
-            np.subtract(x[i], w[i], out=w[i])
-        else:
-            w[0] = x[0]
-        w[i] *= inv[i]
-    w[5] *= inv[5]
-    tmp = np.empty(x.shape[1:])
-    for i in reversed(range(5)):
-        _dot(L[i + 1 :, i], w[i + 1 :], tmp)
-        w[i] -= tmp
-        w[i] *= inv[i]
-    return w
+        perm[i] = i
+        for j in range(6):
+            A[6 * i + j] = H[6 * j + i]
+    for j in range(6):
+        p, top = j, abs(A[6 * j + j])
+        for i in range(j + 1, 6):
+            if abs(A[6 * i + j]) > top:
+                p, top = i, abs(A[6 * i + j])
+        if p != j:
+            perm[j], perm[p] = perm[p], perm[j]
+            for c in range(6):
+                A[6 * j + c], A[6 * p + c] = A[6 * p + c], A[6 * j + c]
+        inv = 1.0 / A[6 * j + j]
+        for i in range(j + 1, 6):
+            f = A[6 * i + j] * inv
+            A[6 * i + j] = f
+            for c in range(j + 1, 6):
+                A[6 * i + c] -= f * A[6 * j + c]
 
 
-def exact_conditioning(Q: np.ndarray) -> np.ndarray:
-    """sqrt(lambda_min / lambda_max) of symmetric Q (lower triangle; (6, 6, K)) by LAPACK;
-    0 where not finite."""
-    full = np.moveaxis(symmetric(Q), -1, 0)
-    finite = np.all(np.isfinite(full), axis=(1, 2))
-    lam = np.linalg.eigvalsh(np.where(finite[:, None, None], full, 0.0))
-    out = np.sqrt(np.clip(lam[:, 0], 0.0, None) / np.where(lam[:, -1] > 0, lam[:, -1], np.inf))
-    return np.where(finite, out, 0.0)
+@njit(**INLINE)
+def lu_solve(A: np.ndarray, perm: np.ndarray, y: np.ndarray, x: np.ndarray) -> None:
+    """H^-T y for the factor (A, perm) of :func:`lu_transposed` and y (6,), into x (6,)."""
+    for i in range(6):
+        s = y[perm[i]]
+        for c in range(i):
+            s -= A[6 * i + c] * x[c]
+        x[i] = s
+    for i in range(5, -1, -1):
+        s = x[i]
+        for c in range(i + 1, 6):
+            s -= A[6 * i + c] * x[c]
+        x[i] = s / A[6 * i + i]
 
 
-def largest_eigenvalue3(c: dict) -> np.ndarray:
-    """Largest eigenvalue of symmetric 3 x 3 matrices with entries c[(i, j)], i <= j, in
-    closed form (the trigonometric solution of the characteristic cubic)."""
-    q = (c[0, 0] + c[1, 1] + c[2, 2]) / 3.0
-    off = c[0, 1] ** 2 + c[0, 2] ** 2 + c[1, 2] ** 2
-    p2 = (c[0, 0] - q) ** 2 + (c[1, 1] - q) ** 2 + (c[2, 2] - q) ** 2 + 2.0 * off
-    p = np.sqrt(p2 / 6.0)
-    safe = np.where(p > 0, p, 1.0)
-    b00, b11, b22 = ((c[k, k] - q) / safe for k in range(3))
-    b01, b02, b12 = c[0, 1] / safe, c[0, 2] / safe, c[1, 2] / safe
+@njit(**INLINE)
+def largest_eigenvalue3(c00, c11, c22, c01, c02, c12) -> float:
+    """Largest eigenvalue of the symmetric 3 x 3 matrix of entries c_ij in closed form
+    (the trigonometric solution of the characteristic cubic)."""
+    q = (c00 + c11 + c22) / 3.0
+    off = c01 * c01 + c02 * c02 + c12 * c12
+    p2 = (c00 - q) ** 2 + (c11 - q) ** 2 + (c22 - q) ** 2 + 2.0 * off
+    p = math.sqrt(p2 / 6.0)
+    if not p > 0:
+        return q
+    b00, b11, b22 = (c00 - q) / p, (c11 - q) / p, (c22 - q) / p
+    b01, b02, b12 = c01 / p, c02 / p, c12 / p
     det = (
         b00 * (b11 * b22 - b12 * b12)
         - b01 * (b01 * b22 - b12 * b02)
         + b02 * (b01 * b12 - b11 * b02)
     )
-    phi = np.arccos(np.clip(det / 2.0, -1.0, 1.0)) / 3.0
-    return np.where(p > 0, q + 2.0 * p * np.cos(phi), q)
+    phi = math.acos(min(max(det / 2.0, -1.0), 1.0)) / 3.0
+    return q + 2.0 * p * math.cos(phi)
+
+
+def exact_conditioning(Q: np.ndarray) -> np.ndarray:
+    """sqrt(lambda_min / lambda_max) of symmetric Q (K, 6, 6) by LAPACK; 0 where not
+    finite."""
+    finite = np.all(np.isfinite(Q), axis=(1, 2))
+    lam = np.linalg.eigvalsh(np.where(finite[:, None, None], Q, 0.0))
+    out = np.sqrt(np.clip(lam[:, 0], 0.0, None) / np.where(lam[:, -1] > 0, lam[:, -1], np.inf))
+    return np.where(finite, out, 0.0)

@@ -31,13 +31,13 @@ import numpy as np
 from ..analysis.interference import PAIR_FIRST, PAIR_SECOND, pair_gaps_of
 from ..analysis.reachable import angles_ok, lengths_ok
 from ..model.design import Design
-from ..model.legs import ACTUATOR_LEGS, MOTOR_LEGS
+from ..model.legs import ACTUATOR_LEGS
 from ..model.pose import rotation_matrix
 from ..model.units import length_scale
 from .algebra import exact_conditioning
 from .check import REQUIREMENTS
 from .designs import DesignArrays, task_designs
-from .jacobians import Chunk, prove_conditioning, proved_near
+from .jacobians import Pairs
 from .proofs import GROUP, PoseGroups, proved_groups
 
 #: Measures the batch evaluation computes (objectives name them as ``fast``).
@@ -59,8 +59,6 @@ CANDIDATES = 4
 #: it the value is the minimum over the ones computed (an upper bound of the true one).
 MAX_EXACT = 64
 _S = length_scale("mm")  # metres per mm
-#: Leg order (1..6) from actuator order (motor legs, then piston legs).
-_LEG_ORDER = np.argsort(ACTUATOR_LEGS)
 
 
 @dataclass(frozen=True)
@@ -241,22 +239,9 @@ class _Evaluation:
 
     def __init__(self, arrays: DesignArrays, prepared: Prepared, measures):
         self.arrays, self.prepared, self.measures = arrays, prepared, measures
-        self.p, self.b = (
-            _columns(arrays.platform, ACTUATOR_LEGS),
-            _columns(arrays.base, ACTUATOR_LEGS),
-        )
-        # p_v of every (leg, design) as the rows of one matrix (6 D, 3), actuator order.
-        self.P = np.ascontiguousarray(arrays.platform[:, ACTUATOR_LEGS].transpose(1, 0, 2))
-        self.P = self.P.reshape(-1, 3)
-        used = 2 if arrays.flat else 3
-        base = arrays.base[:, ACTUATOR_LEGS].transpose(1, 0, 2).reshape(-1, 3)
-        ones = np.ones((len(base), 1))
-        self.PB = [np.hstack([self.P[:, :used], ones, -base[:, k : k + 1]]) for k in range(3)]
-        self.leg_base = _columns(arrays.base, slice(None))
-        self.leg_platform = _columns(arrays.platform, slice(None))
-        self.e1 = _columns(arrays.tangents, MOTOR_LEGS, skip_zero=True)
-        self.e2 = _columns(arrays.normals, MOTOR_LEGS, skip_zero=True)
-        self.L = arrays.length[:, None]
+        self.leg_base = _columns(arrays.base)
+        self.leg_platform = _columns(arrays.platform)
+        self.pairs = Pairs(arrays, prepared)
 
     def run(self, result: BatchResult, rows: np.ndarray) -> None:
         prepared = self.prepared
@@ -265,7 +250,7 @@ class _Evaluation:
         reach = np.empty((count, n), dtype=bool)
         alive = np.ones(count, dtype=bool)
         wanted = prepared.needs or set(self.measures) - {"footprint"}
-        measures = _Measures(count, n, prepared, self.measures) if wanted else None
+        measures = _Measures(count, n, prepared, self.measures, self.pairs) if wanted else None
         proved = self._proofs(measures)
         for start in range(0, n, step):
             sl = slice(start, min(start + step, n))
@@ -273,19 +258,8 @@ class _Evaluation:
             ok = self._reachable(sl, proved[:, groups])
             reach[:, sl] = ok
             alive &= ok.all(axis=1)
-            if measures is None or not alive.any():
-                continue
-            arm, d = self._legs(sl)
-            len2 = _squares(d, slice(3, 6))
-            live = np.flatnonzero(alive)
-            if live.size < count:
-                arm, d = (tuple(x[:, live] for x in v) for v in (arm, d))
-                len2 = len2[:, live]
-            e1, e2 = (
-                tuple(None if c is None else c[:, live] for c in e) for e in (self.e1, self.e2)
-            )
-            chunk = Chunk(arm, d, len2, e1, e2, self.L[live])
-            measures.add(chunk, live, sl, groups)
+            if measures is not None and alive.any():
+                measures.add(np.flatnonzero(alive), sl, groups)
         bad = ~reach
         result.violations[rows, 0] = bad.mean(axis=1)
         result.first_unreachable[rows] = np.where(bad.any(axis=1), bad.argmax(axis=1), -1)
@@ -300,19 +274,6 @@ class _Evaluation:
         if near is not None:
             measures.certified = near
         return proved
-
-    def _legs(self, poses) -> tuple:
-        """R p and the leg vectors (three (6, D, n) each, actuator order) at ``poses`` (a
-        slice or indices), each component one matrix product: [p, 1, -B] [R_k; t_k; 1]."""
-        R, t = self.prepared.rotation[:, :, poses], self.prepared.position[:, poses]
-        used = 2 if self.arrays.flat else 3
-        shape = (6, len(self.arrays), -1)
-        arm, d = [], []
-        for k in range(3):
-            arm.append((self.P[:, :used] @ R[k, :used]).reshape(shape))
-            rows = np.concatenate([R[k, :used], t[k][None], np.ones((1, t.shape[1]))])
-            d.append((self.PB[k] @ rows).reshape(shape))
-        return tuple(arm), tuple(d)
 
     def _core_legs(self, di: np.ndarray, poses: np.ndarray) -> tuple:
         """Leg components (6, K), leg order, of pairs (design di, pose), computed exactly as
@@ -374,41 +335,27 @@ def prove_groups(ev: _Evaluation, required: float | None):
     are laid out flat, K = G D of them, so that every operation runs over one long axis."""
     prepared, groups = ev.prepared, ev.prepared.groups
     tried = np.flatnonzero(groups.tried)
-    centers = groups.centers[tried]
-    count, size = len(ev.arrays), len(centers)
+    count, size = len(ev.arrays), len(tried)
     if size == 0:
         none = np.zeros((count, len(groups)), dtype=bool)
         return none, None if required is None else none
     di, gi = np.tile(np.arange(count), size), np.repeat(tried, count)
 
-    def flat(x: np.ndarray) -> np.ndarray:  # (k, D, G) -> (k, K), pair g D + d
-        return np.ascontiguousarray(x.transpose(0, 2, 1)).reshape(len(x), -1)
-
-    arm, d = ev._legs(centers)
-    arm, d = tuple(flat(x) for x in arm), tuple(flat(x) for x in d)
-    len2 = _squares(d, slice(None))
+    poses = groups.centers[gi]
     proved, rho = proved_groups(
         ev.arrays.limits.take(di),
         tuple(c[:, di, 0] for c in ev.leg_base),
         tuple(c[:, di, 0] for c in ev.leg_platform),
         ev.arrays.planar,
-        tuple(x[_LEG_ORDER] for x in d),
-        tuple(prepared.rotation[k, 2, centers][gi] for k in range(3)),
+        ev._core_legs(di, poses),
+        tuple(prepared.rotation[k, 2, poses] for k in range(3)),
         groups.rotation[gi],
         groups.translation[gi],
     )
     near = None
     if required is not None:
-        e1, e2 = (
-            tuple(None if c is None else c[:, None, di, 0] for c in e) for e in (ev.e1, ev.e2)
-        )
-        center = Chunk(
-            tuple(x[:, None] for x in arm), tuple(x[:, None] for x in d), len2[3:, None],
-            e1, e2, ev.L[di].T,
-        )  # fmt: skip
-        norm_p = np.sqrt(sum(c * c for c in ev.p))[:, None, di, 0]
         spread = groups.rotation[gi]
-        near = proved_near(center, norm_p, rho[ACTUATOR_LEGS][:, None], spread, required)
+        near = ev.pairs.proved_near(di, poses, rho[ACTUATOR_LEGS], spread, required)
         near = _widen(near, tried, len(groups))
     return _widen(proved, tried, len(groups)), near
 
@@ -422,22 +369,9 @@ def _widen(proved: np.ndarray, tried: np.ndarray, groups: int) -> np.ndarray:
     return out
 
 
-def _squares(d: tuple, legs: slice) -> np.ndarray:
-    """|d|^2 of the legs ``legs`` of leg components d."""
-    out = d[0][legs] * d[0][legs]
-    out += d[1][legs] * d[1][legs]
-    out += d[2][legs] * d[2][legs]
-    return out
-
-
-def _columns(points: np.ndarray, legs, skip_zero: bool = False) -> tuple:
-    """The x, y, z of points (D, 6, 3) of ``legs`` as columns (k, D, 1); with
-    ``skip_zero`` None for a component that is zero everywhere."""
-    out = []
-    for c in range(3):
-        col = np.ascontiguousarray(points[:, legs, c].T)[:, :, None]
-        out.append(None if skip_zero and not np.any(col) else col)
-    return tuple(out)
+def _columns(points: np.ndarray) -> tuple:
+    """The x, y, z of points (D, 6, 3) as columns (6, D, 1)."""
+    return tuple(np.ascontiguousarray(points[:, :, c].T)[:, :, None] for c in range(3))
 
 
 class _Running:
@@ -467,15 +401,15 @@ _RATINGS = (
 class _Measures:
     """The Jacobian measures of the designs, chunk by chunk, and their summary."""
 
-    def __init__(self, count: int, n: int, prepared: Prepared, measures):
-        self.prepared, self.measures, self.count = prepared, measures, count
+    def __init__(self, count: int, n: int, prepared: Prepared, measures, pairs: Pairs):
+        self.prepared, self.measures, self.count, self.pairs = prepared, measures, count, pairs
         needs = prepared.needs
         self.required = prepared.task.requirements.min_conditioning
         self.exact_minimum = "conditioning" in measures
         # (D, G) groups whose conditioning is proved, set by the evaluation's proofs.
         self.certified = np.zeros(0) if "conditioning" in needs and not self.exact_minimum else None
         if self.exact_minimum:
-            self.Q, self.proxy = np.empty((6, 6, count, n)), np.empty((count, n))
+            self.proxy = np.empty((count, n))
         self.open: list = []
         self.peaks = (
             {key: _Running(count) for key, _ in _RATINGS} if needs & {"efforts", "speeds"} else {}
@@ -483,46 +417,46 @@ class _Measures:
         self.blocks = tuple(b for b in ("position", "orientation") if f"{b}_error" in measures)
         self.errors = {b: _Running(count) for b in self.blocks}
 
-    def add(self, chunk: Chunk, live: np.ndarray, sl: slice, groups: np.ndarray) -> None:
-        prepared, needs = self.prepared, self.prepared.needs
-        size = sl.stop - sl.start
-        if "conditioning" in needs:
-            if self.exact_minimum:
-                self.Q[:, :, live, sl] = chunk.Q.reshape(6, 6, live.size, size)
-                self.proxy[live, sl] = chunk.proxy(slice(None)).reshape(live.size, size)
-            else:
-                idx = np.flatnonzero(~self.certified[live][:, groups])
-                if idx.size:
-                    idx = idx[~prove_conditioning(chunk.Q[..., idx], self.required)]
-                if idx.size:
-                    di, ni = np.divmod(idx, size)
-                    self.open.append((live[di], ni + sl.start, chunk.Q[..., idx], chunk.proxy(idx)))
-        if self.peaks:
-            tau, rates = chunk.efforts(prepared, sl, "speeds" in needs)
-            shape = (live.size, size)
-            sources = [(tau, ("torque", "force"))]
-            if rates is not None:
-                sources.append((rates, ("motor_speed", "piston_speed")))
-            for values, (motors, pistons) in sources:
-                np.abs(values, out=values)
-                for key, rows in ((motors, slice(0, 3)), (pistons, slice(3, 6))):
-                    peak = np.max(values[rows], axis=0).reshape(shape)
-                    self.peaks[key].add(peak, sl.start, live)
-        if self.blocks:
-            for block, values in zip(
-                self.blocks, chunk.accuracy(prepared.task, self.blocks), strict=True
-            ):
-                self.errors[block].add(values.reshape(live.size, size), sl.start, live)
+    def add(self, live: np.ndarray, sl: slice, groups: np.ndarray) -> None:
+        """The measures of the designs ``live`` at the poses ``sl`` (of pose groups
+        ``groups``)."""
+        needs = self.prepared.needs
+        shape = (live.size, sl.stop - sl.start)
+        di, pi = np.repeat(live, shape[1]), np.tile(np.arange(sl.start, sl.stop), live.size)
+        unproved = None
+        required = np.full(di.size, -1.0)
+        if self.certified is not None:
+            unproved = ~self.certified[live][:, groups].reshape(-1)
+            required[unproved] = self.required
+        speeds = "speeds" in needs
+        proxy, proved, peaks, errors = self.pairs.measures(
+            di, pi, required, self.exact_minimum, bool(self.peaks), speeds,
+            tuple(b in self.blocks for b in ("position", "orientation")),
+        )  # fmt: skip
+        if self.exact_minimum:
+            self.proxy[live, sl] = proxy.reshape(shape)
+        elif unproved is not None:
+            idx = np.flatnonzero(unproved & ~proved)
+            if idx.size:
+                self.open.append((di[idx], pi[idx], proxy[idx]))
+        for k, (key, _) in enumerate(_RATINGS[: 4 if speeds else 2] if self.peaks else ()):
+            self.peaks[key].add(peaks[k].reshape(shape), sl.start, live)
+        for block in self.blocks:
+            row = 0 if block == "position" else 1
+            self.errors[block].add(errors[row].reshape(shape), sl.start, live)
 
     def finish(self, result: BatchResult, rows: np.ndarray, good: np.ndarray) -> None:
         """Measures and violations of the designs ``good`` (reachable at every pose)."""
         req = self.prepared.task.requirements
         out = rows[good]
         if "conditioning" in self.prepared.needs:
+            worst, where = np.full(self.count, np.inf), np.full(self.count, -1)
             if self.exact_minimum:
-                worst, where = _exact_minimum(self.Q[:, :, good], self.proxy[good])
-            else:
-                worst, where = self._open_minimum(good)
+                self._exact_minimum(good, worst, where)
+            elif self.open:
+                di, pi, proxy = (np.concatenate(x) for x in zip(*self.open, strict=True))
+                self._exact_update(di, pi, proxy, worst, where)
+            worst, where = worst[good], where[good]
             if self.exact_minimum:
                 result.measures["conditioning"][0][out] = worst
                 result.measures["conditioning"][1][out] = where
@@ -544,54 +478,38 @@ class _Measures:
             result.measures[name][0][out] = np.degrees(values) if block == "orientation" else values
             result.measures[name][1][out] = self.errors[block].index[good]
 
-    def _open_minimum(self, good: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Worst k over the poses the certificates left open (+inf where there are none)."""
-        worst, where = np.full(self.count, np.inf), np.full(self.count, -1)
-        if self.open:
-            di, pi, Q, proxy = (np.concatenate(x, axis=-1) for x in zip(*self.open, strict=True))
-            _exact_update(di, pi, Q, proxy, worst, where)
-        return worst[good], where[good]
+    def _exact_update(self, di, pi, proxy, worst, where) -> None:
+        """The exact k at pairs (design di, pose pi) folded into the per-design minima
+        ``worst`` and their poses ``where`` (in place); at most MAX_EXACT pairs per
+        design, those with the smallest ``proxy``."""
+        order = np.lexsort((proxy, di))
+        di, pi = di[order], pi[order]
+        first = np.concatenate([[True], di[1:] != di[:-1]])
+        start = np.maximum.accumulate(np.where(first, np.arange(di.size), 0))
+        keep = np.arange(di.size) - start < MAX_EXACT
+        di, pi = di[keep], pi[keep]
+        k = exact_conditioning(self.pairs.grams(di, pi))
+        order = np.lexsort((k, di))
+        di, pi, k = di[order], pi[order], k[order]
+        first = np.concatenate([[True], di[1:] != di[:-1]])
+        di, pi, k = di[first], pi[first], k[first]
+        better = k < worst[di]
+        worst[di[better]], where[di[better]] = k[better], pi[better]
 
-
-def _exact_update(di, pi, Q, proxy, worst, where) -> None:
-    """The exact k at pairs (design di, pose pi) with matrices Q (6, 6, K) folded into the
-    per-design minima ``worst`` and their poses ``where`` (in place); at most MAX_EXACT
-    pairs per design, those with the smallest ``proxy``."""
-    order = np.lexsort((proxy, di))
-    di, pi, Q = di[order], pi[order], Q[..., order]
-    first = np.concatenate([[True], di[1:] != di[:-1]])
-    start = np.maximum.accumulate(np.where(first, np.arange(di.size), 0))
-    keep = np.arange(di.size) - start < MAX_EXACT
-    di, pi, Q = di[keep], pi[keep], Q[..., keep]
-    k = exact_conditioning(Q)
-    order = np.lexsort((k, di))
-    di, pi, k = di[order], pi[order], k[order]
-    first = np.concatenate([[True], di[1:] != di[:-1]])
-    di, pi, k = di[first], pi[first], k[first]
-    better = k < worst[di]
-    worst[di[better]], where[di[better]] = k[better], pi[better]
-
-
-def _exact_minimum(Q: np.ndarray, proxy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The smallest k per design over every pose, for Q (6, 6, D, n): exact at the
-    CANDIDATES poses of smallest ``proxy`` (D, n), then every other pose proved at least
-    that or computed exactly."""
-    count, n = proxy.shape
-    worst, where = np.full(count, np.inf), np.full(count, -1)
-    take = min(CANDIDATES, n)
-    pick = np.argpartition(proxy, take - 1, axis=1)[:, :take]
-    di, pi = np.repeat(np.arange(count), take), pick.reshape(-1)
-    _exact_update(di, pi, Q[:, :, di, pi], proxy[di, pi], worst, where)
-    done = np.zeros((count, n), dtype=bool)
-    done[di, pi] = True
-    flat = Q.reshape(6, 6, -1)
-    required = np.repeat(worst, n)
-    proved = np.empty(count * n, dtype=bool)
-    step = 4 * CHUNK
-    for s in range(0, count * n, step):
-        part = slice(s, s + step)
-        proved[part] = prove_conditioning(flat[..., part], required[part])
-    di, pi = np.nonzero(~proved.reshape(count, n) & ~done)
-    if di.size:
-        _exact_update(di, pi, Q[:, :, di, pi], proxy[di, pi], worst, where)
-    return worst, where
+    def _exact_minimum(self, good: np.ndarray, worst, where) -> None:
+        """The smallest k over every pose of the designs ``good`` into ``worst`` and
+        ``where``: exact at the CANDIDATES poses of smallest proxy, then every other pose
+        proved at least that or computed exactly."""
+        n = self.proxy.shape[1]
+        take = min(CANDIDATES, n)
+        pick = np.argpartition(self.proxy[good], take - 1, axis=1)[:, :take]
+        di, pi = np.repeat(good, take), pick.reshape(-1)
+        self._exact_update(di, pi, self.proxy[di, pi], worst, where)
+        rest = np.zeros((self.count, n), dtype=bool)
+        rest[good] = True
+        rest[di, pi] = False
+        di, pi = np.nonzero(rest)
+        proved = self.pairs.measures(di, pi, worst[di], False, False, False)[1]
+        di, pi = di[~proved], pi[~proved]
+        if di.size:
+            self._exact_update(di, pi, self.proxy[di, pi], worst, where)
