@@ -5,12 +5,17 @@ Run by hand: ``python benchmarks/bench_optimize.py``.  Targets: at least 2,000 d
 evaluations per second for a 1,000-pose task with efforts (on two cores), the worked
 example (``assets/tasks/circle_tilt.json``) in at most 60 s.  The baseline, measured in the
 same run, is the re-check of one design with the ordinary core functions
-(:class:`hybridpm.optimize.DesignCheck`), design by design.
+(:class:`hybridpm.optimize.DesignCheck`), design by design.  The first evaluation in a
+process compiles the numba kernels or loads them from numba's on-disk cache; both are
+measured in fresh processes (the compilation with an empty cache directory).
 """
 
 from __future__ import annotations
 
 import os
+import subprocess
+import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -36,6 +41,25 @@ TASK = {
     "objectives": ["footprint", "peak_torque", "peak_force"],
 }
 DESIGNS = 256
+#: The first evaluation of a fresh process, timed (printed in seconds).
+_FIRST_CALL = f"""
+import sys, time
+sys.path.insert(0, {str(Path(__file__).resolve().parent)!r})
+import numpy as np
+from bench_optimize import TASK
+from hybridpm.optimize import load_task
+from hybridpm.optimize.batch import prepare
+from hybridpm.optimize.search import evaluate_block
+task = load_task(TASK)
+prepared = prepare(task, ["footprint", "peak_torque", "peak_force"])
+block = np.random.default_rng(1).uniform(*task.bounds, (8, 2))
+start = time.perf_counter()
+evaluate_block(block, prepared)
+first = time.perf_counter() - start
+start = time.perf_counter()
+evaluate_block(block, prepared)
+print(first - (time.perf_counter() - start))
+"""
 
 
 def _load() -> str:
@@ -43,8 +67,26 @@ def _load() -> str:
     return f"load average {one:.2f} (1 min), {five:.2f} (5 min), {fifteen:.2f} (15 min)"
 
 
+def _first_call(cache_dir: str | None = None) -> float:
+    """Seconds the first evaluation of a fresh process takes beyond the second one."""
+    env = dict(os.environ)
+    if cache_dir is not None:
+        env["NUMBA_CACHE_DIR"] = cache_dir
+    out = subprocess.run(
+        [sys.executable, "-c", _FIRST_CALL], env=env, check=True, capture_output=True, text=True
+    )
+    return float(out.stdout.split()[-1])
+
+
 def main() -> None:
     print(f"machine: {os.cpu_count()} cores, {_load()} (other work shares the cores)")
+    with tempfile.TemporaryDirectory() as empty:
+        compiled = _first_call(empty)
+    cached = _first_call()
+    print(
+        f"first evaluation in a process: {compiled:.1f} s compiling the numba kernels (empty "
+        f"cache), {cached:.2f} s loading them from the cache (once per process and worker)"
+    )
     task = load_task(TASK)
     prepared = prepare(task, ["footprint", "peak_torque", "peak_force"])
     rng = np.random.default_rng(1)

@@ -1,24 +1,24 @@
-"""Batch evaluation: many designs against every task pose at once, in numpy.
+"""Batch evaluation: many designs against every task pose at once.
 
 The population of a search shares the task's poses, so the per-pose work (rotations, the
 pose groups of :mod:`.proofs`, the twists and the parts of the platform wrench that do not
 depend on the design) is done once per task (:func:`prepare`), and the designs come as
 arrays (:mod:`.designs`), not as ``Design`` objects.  The (design, pose) pairs are then
-evaluated in chunks that stay in the cache, pose chunk after pose chunk:
+evaluated pose chunk after pose chunk:
 
-- the leg vectors of every pair, as the core's lean reachability computes them;
-- reachability: proved for whole groups of poses where the group's centre has room to spare
+- reachability, on the leg vectors of every pair as the core's lean reachability computes
+  them: proved for whole groups of poses where the group's centre has room to spare
   (:mod:`.proofs`), pose by pose with the core's lean checks elsewhere;
-- the Jacobian measures (:mod:`.jacobians`) only for the designs reachable at every pose so
-  far: a design that misses a pose is infeasible whatever its measures, and only its share
+- the Jacobian measures (the compiled per-pair kernels of :mod:`.jacobians`) only for the
+  designs reachable at every pose so far: a design that misses a pose is infeasible whatever its measures, and only its share
   of unreachable poses (its violation) is computed further.
 
 Every value equals the core function's to rounding (the tests compare them on perturbed
 machines); the search re-checks the designs it returns with the core functions anyway.
 
-Over 400 lines: the chunked evaluation is one pipeline (leg vectors, reachability, measures,
-efforts) whose steps share the chunk's arrays; split, every step would pass a dozen of them
-on.
+Over 400 lines: the chunked evaluation is one pipeline (reachability, group proofs,
+measures and their summaries) whose steps share the evaluation's arrays; split, every step
+would pass a dozen of them on.
 """
 
 from __future__ import annotations
@@ -49,9 +49,10 @@ MEASURES = (
     "position_error",
     "orientation_error",
 )
-#: (design, pose) pairs per chunk: the temporaries of a chunk stay in the cache.
+#: (design, pose) pairs per chunk of the pose-by-pose reachability checks (numpy).
 CHUNK = 16384
-#: Most (design, pose) pairs evaluated in one go (the stored Q of the exact minimum).
+#: Most (design, pose) pairs evaluated in one go (the per-pair arrays of the verdicts and
+#: of the proxies of the exact minimum).
 MAX_PAIRS = 1 << 18
 #: Poses per design whose conditioning is computed exactly before the certificates.
 CANDIDATES = 4
