@@ -27,9 +27,14 @@ TASK = {
 }
 
 
+#: Single poses first: the groups the proofs try are not the first ones.
+SINGLES_FIRST = {**TASK, "poses": [[0, 0, 2300, 0, 0, 0], [300, -200, 2100, 10, -5, 20]]}
+
+
+@pytest.mark.parametrize("spec", [TASK, SINGLES_FIRST], ids=["grouped-first", "singles-first"])
 @pytest.mark.parametrize("kind", ["thesis", "perturbed"])
-def test_what_a_group_proves_holds_at_every_pose_of_the_group(kind):
-    task = load_task(TASK)
+def test_what_a_group_proves_holds_at_every_pose_of_the_group(kind, spec):
+    task = load_task(spec)
     rng = np.random.default_rng(8)
     designs = []
     for x in rng.uniform(*task.bounds, (30, 2)):
