@@ -8,9 +8,14 @@ inner legs 1, 3, 5 and three pistons drive the outer legs 2, 4, 6 (thesis of Bay
 
 **Pose**: `x`, `y`, `z` (mm) of the platform centre and `roll`, `pitch`, `yaw`
 (degrees) with R = Rz(yaw) Ry(pitch) Rx(roll). Drag a slider or type in its box: the
-inverse kinematics runs at once and the **Input parameters** show the motor angles and
-piston lengths. A leg drawn **red** has an actuator or a joint outside its limits; the
+inverse kinematics runs at once and the **Input parameters** show the motor angles
+(`Motors`, 1-3) and piston lengths (`Pistons`, 1-3). A leg drawn **red** has an actuator or a joint outside its limits; the
 status line says which.
+
+**Keyboard** (no box focused): arrows nudge x (left, right) and y (up, down); with Shift z
+(up, down) and yaw (left, right); with Ctrl roll (left, right) and pitch (up, down), by the
+*Key step* under the pose sliders. Space starts or stops the demonstration, Escape stops any
+motion.
 
 **Construction**: inner and outer radius of the leg anchors and the maximum piston stroke
 (mm). The outer radius must exceed the inner one; a rejected value is put back. *Open design
@@ -74,6 +79,12 @@ keeps the front found so far.
 **Tolerances**: the pose error of machines built within given tolerances over the recording
 or a box about the current pose: its 95th percentile, the worst case and which tolerance
 matters most.
+
+**Picture** (Data mode): *Save picture* downloads the 3D view as a PNG of the size asked;
+*Save animation* a GIF of the demonstration, the replay or the simulation.
+
+**Share** (below the modes): *Copy link* copies an address that opens this construction,
+pose, tool frame, mode and tab in a new tab; the *Share code* holds the same state.
 
 **Workspace**: the reachable positions at the current orientation, with their volume, the
 accuracy ellipsoid at the platform and the yaw range.
