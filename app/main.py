@@ -127,10 +127,12 @@ def serve(host: str = "127.0.0.1", port: int = 8080, **options) -> int:
     except StartError as exc:
         print(f"hybridpm: error: {exc}", file=sys.stderr)
         return 2
-    if threading.current_thread() is threading.main_thread():
-        signal.signal(signal.SIGTERM, _terminate)
-    print(f"hybridpm is running at {app.url}  (Ctrl-C to stop)", flush=True)
+    # Inside the try from the first word printed: a signal sent as soon as the address is
+    # read must still stop the server (else its threads would keep the process alive).
     try:
+        if threading.current_thread() is threading.main_thread():
+            signal.signal(signal.SIGTERM, _terminate)
+        print(f"hybridpm is running at {app.url}  (Ctrl-C to stop)", flush=True)
         threading.Event().wait()
     except KeyboardInterrupt:
         print("\nstopping", flush=True)

@@ -126,3 +126,27 @@ def test_a_bad_start_state_is_a_usage_error(tmp_path, design_text, pose, needle)
     proc = subprocess.run([sys.executable, *args], capture_output=True, text=True, timeout=30)
     assert proc.returncode == 2 and needle in proc.stderr and "Traceback" not in proc.stderr
     assert "running at" not in proc.stdout
+
+
+def test_a_ctrl_c_as_the_address_is_printed_still_stops_the_server(monkeypatch, capsys):
+    import builtins
+
+    import app.main as app_main
+
+    class Running:
+        url, stopped = "http://127.0.0.1:1/", False
+
+        def stop(self):
+            self.stopped = True
+
+    running = Running()
+    monkeypatch.setattr(app_main, "start", lambda host, port, **options: running)
+    real_print = builtins.print
+
+    def interrupted(*args, **kwargs):
+        if args and "running at" in str(args[0]):
+            raise KeyboardInterrupt  # the signal of a user (or a test) who read the address
+        real_print(*args, **kwargs)
+
+    monkeypatch.setattr(builtins, "print", interrupted)
+    assert app_main.serve("127.0.0.1", 0) == 0 and running.stopped
