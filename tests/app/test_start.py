@@ -149,4 +149,8 @@ def test_a_ctrl_c_as_the_address_is_printed_still_stops_the_server(monkeypatch, 
         real_print(*args, **kwargs)
 
     monkeypatch.setattr(builtins, "print", interrupted)
-    assert app_main.serve("127.0.0.1", 0) == 0 and running.stopped
+    try:
+        code = app_main.serve("127.0.0.1", 0)
+    except KeyboardInterrupt:
+        pytest.fail("the interrupt escaped serve() and the server was left running")
+    assert code == 0 and running.stopped
