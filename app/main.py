@@ -131,6 +131,10 @@ def serve(host: str = "127.0.0.1", port: int = 8080, **options) -> int:
     # read must still stop the server (else its threads would keep the process alive).
     try:
         if threading.current_thread() is threading.main_thread():
+            # Ctrl-C stops a server even when its parent started it with SIGINT ignored or
+            # blocked (as a test runner or a script may, and a child inherits both).
+            signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM})
+            signal.signal(signal.SIGINT, signal.default_int_handler)
             signal.signal(signal.SIGTERM, _terminate)
         print(f"hybridpm is running at {app.url}  (Ctrl-C to stop)", flush=True)
         threading.Event().wait()
