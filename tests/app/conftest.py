@@ -5,10 +5,12 @@ from __future__ import annotations
 
 import pytest
 import viser
+from support import DEFAULT
 
 from app.jobs import Scheduler
 from app.session import Session
 from app.shared import Shared
+from app.state.session import SessionState
 from app.surface import Surface
 from hybridpm.engine import Engine
 
@@ -34,6 +36,14 @@ def scheduler():
     s = Scheduler()
     yield s
     s.stop()
+
+
+@pytest.fixture
+def state(scheduler):
+    """A headless session state of the thesis design (no GUI), closed at the end."""
+    s = SessionState(DEFAULT, scheduler, seed=1)
+    yield s
+    s.close()
 
 
 @pytest.fixture

@@ -9,25 +9,9 @@ import numpy as np
 import pytest
 from support import DEFAULT
 
-from app.jobs import Scheduler
-from app.state.session import SessionState
 from app.state.shortcuts import MAX_MESSAGE, key_step
 from hybridpm.io.statecode import encode_state
 from hybridpm.model.toolframe import ToolFrame
-
-
-@pytest.fixture(scope="module")
-def scheduler():
-    s = Scheduler()
-    yield s
-    s.stop()
-
-
-@pytest.fixture
-def state(scheduler):
-    s = SessionState(DEFAULT, scheduler, seed=1)
-    yield s
-    s.close()
 
 
 def message(seq, nudge=(0,) * 6, space=0, escape=0, **extra) -> str:

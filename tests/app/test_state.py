@@ -12,7 +12,6 @@ import pytest
 from browser import wait_for
 from support import DEFAULT, random_poses
 
-from app.jobs import Scheduler
 from app.state import pose as pose_module
 from app.state.motions import DEMO_RATE
 from app.state.pose import NEAR, PoseState, pose_ranges
@@ -21,20 +20,6 @@ from hybridpm import Design, conditioning, inverse_kinematics, reachability, sin
 from hybridpm.io.ikd import format_ikd, parse_ikd, sample_rows
 from hybridpm.kinematics.motion import safe_poses
 from hybridpm.model.units import pose_to_display
-
-
-@pytest.fixture(scope="module")
-def scheduler():
-    s = Scheduler()
-    yield s
-    s.stop()
-
-
-@pytest.fixture
-def state(scheduler):
-    s = SessionState(DEFAULT, scheduler, seed=1)
-    yield s
-    s.close()
 
 
 def record_changes(
