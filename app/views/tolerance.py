@@ -37,6 +37,7 @@ from hybridpm.analysis.tolerance import (
 from hybridpm.kinematics.inverse import reachability
 from hybridpm.kinematics.jacobian import conditioning
 from hybridpm.model.design import Design
+from hybridpm.model.pose import box_grid
 from hybridpm.model.toolframe import ToolFrame
 
 from ..shared import SharedEngine
@@ -176,10 +177,9 @@ def usable(design: Design, poses: np.ndarray) -> np.ndarray:
 def box_poses(pose: np.ndarray, size: float, points: int) -> np.ndarray:
     """A grid of ``points``³ positions on a cube of edge ``size`` about ``pose``'s position,
     at its orientation (one pose for one point)."""
-    offsets = np.linspace(-size / 2, size / 2, points) if points > 1 else np.zeros(1)
-    grid = np.stack(np.meshgrid(offsets, offsets, offsets, indexing="ij"), -1).reshape(-1, 3)
+    grid = box_grid(pose[:3], np.full(3, size), points)
     out = np.tile(pose, (len(grid), 1))
-    out[:, :3] += grid
+    out[:, :3] = grid
     return out
 
 

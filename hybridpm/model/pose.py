@@ -149,3 +149,13 @@ def platform_anchors(platform_points: np.ndarray, poses) -> np.ndarray:
     R = _rotation(arr[:, 3], arr[:, 4], arr[:, 5])
     A = np.einsum("nij,vj->nvi", R, platform_points) + arr[:, None, :3]
     return A[0] if single else A
+
+
+def box_grid(center, size, points: int) -> np.ndarray:
+    """The ``points``**3 positions (points**3, 3) of a grid on a box of edges ``size``
+    (3,) about ``center`` (3,), x slowest; one point, the centre, for ``points`` 1."""
+    axes = [
+        np.linspace(c - s / 2, c + s / 2, points) if points > 1 else np.array([c])
+        for c, s in zip(np.asarray(center, float), np.asarray(size, float), strict=True)
+    ]
+    return np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)

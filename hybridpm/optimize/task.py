@@ -28,6 +28,7 @@ from ..io.textfile import read_capped
 from ..kinematics.trajectory import Trajectory, from_samples
 from ..kinematics.trajectory_spec import parse_spec
 from ..model.design import Design
+from ..model.pose import box_grid
 from ..model.units import length_scale, pose_from_display
 from .objectives import OBJECTIVES
 
@@ -613,11 +614,7 @@ def _workspace(value) -> np.ndarray:
     if np.any(size < 0):
         raise TaskError("workspace.size: must not be negative (mm)")
     points = _integer("workspace.points", ws.get("points", 3), 1, MAX_GRID_POINTS)
-    axes = [
-        np.linspace(c - s / 2, c + s / 2, points) if points > 1 else np.array([c])
-        for c, s in zip(center, size, strict=True)
-    ]
-    grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+    grid = box_grid(center, size, points)
     rpy = _orientations(ws)
     if len(grid) * len(rpy) > MAX_POSES:
         raise TaskError(

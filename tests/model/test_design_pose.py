@@ -10,7 +10,7 @@ from viser.transforms import SO3
 
 from hybridpm import Design, quaternion, rotation_matrix
 from hybridpm.model.design import LegGeometry
-from hybridpm.model.pose import euler_from_matrix, euler_rate_matrix
+from hybridpm.model.pose import box_grid, euler_from_matrix, euler_rate_matrix
 from hybridpm.model.units import si_design
 
 
@@ -184,3 +184,14 @@ def test_pose_distance_resolves_tiny_rotations():
     b = a + [0, 0, 0, 0, 0, 1e-10]
     assert pose_distance(a, b, 1000.0) == pytest.approx(1e-7, rel=1e-6)
     assert pose_distance(a, a + [3e-9, 4e-9, 0, 0, 0, 0], 1.0) == pytest.approx(5e-9, rel=1e-9)
+
+
+@pytest.mark.parametrize("points", [1, 2, 4])
+def test_a_box_grid_is_every_triple_of_the_edge_points_x_slowest(points):
+    center, size = np.array([10.0, -20.0, 1500.0]), np.array([100.0, 40.0, 0.0])
+    edges = [
+        [c + s * (k / (points - 1) - 0.5) for k in range(points)] if points > 1 else [c]
+        for c, s in zip(center, size, strict=True)
+    ]
+    expected = [[x, y, z] for x in edges[0] for y in edges[1] for z in edges[2]]
+    np.testing.assert_allclose(box_grid(center, size, points), expected, rtol=0, atol=1e-9)
