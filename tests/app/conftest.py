@@ -108,6 +108,18 @@ def app():
 
 
 @pytest.fixture(scope="module")
+def open_session(app, browser):
+    """One page of the module's app for the tests of one session (opening a page costs
+    seconds here): (page, its session, the console errors it logs)."""
+    from browser import open_page
+
+    errors: list[str] = []
+    page, session = open_page(browser, app, errors)
+    yield page, session, errors
+    page.close()
+
+
+@pytest.fixture(scope="module")
 def browser(tmp_path_factory):
     """A headless Chromium (Debian's) driven by Playwright, one per test module."""
     from browser import CHROMIUM, CHROMIUM_ARGS

@@ -21,20 +21,10 @@ from hybridpm import Design, inverse_kinematics
 from hybridpm.io.ikd import IKDError, format_ikd, parse_ikd, read_ikd, sample_rows
 
 
-@pytest.fixture(scope="module")
-def shared(app, browser):
-    """One page for the tests of one session (opening a page costs seconds here), with the
-    console errors it logs."""
-    errors: list[str] = []
-    page, session = open_page(browser, app, errors)
-    yield page, session, errors
-    page.close()
-
-
 @pytest.fixture
-def ui(shared):
+def ui(open_session):
     """The shared page at the reset position, in the Explore mode, nothing playing."""
-    page, session, errors = shared
+    page, session, errors = open_session
     state = session.state
     state.stop_demo()
     state.pause()
@@ -254,9 +244,9 @@ def test_an_uploaded_recording_replays_and_a_malformed_one_is_refused(ui, tmp_pa
     )
 
 
-def test_a_hostile_file_name_is_shown_as_text_and_inline_script_is_blocked(ui, shared):
+def test_a_hostile_file_name_is_shown_as_text_and_inline_script_is_blocked(ui, open_session):
     page, session = ui
-    errors = shared[2]
+    errors = open_session[2]
     open_tab(page, "Data")
     open_tab(page, "Replay")
     rows = sample_rows(

@@ -5,23 +5,15 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from browser import number_box, open_page, open_tab, set_number, wait_for
+from browser import number_box, open_tab, set_number, wait_for
 from PIL import Image
 
 from app.views.picture import AnimationView, PictureView
 
 
-@pytest.fixture(scope="module")
-def shared(app, browser):
-    errors: list[str] = []
-    page, session = open_page(browser, app, errors)
-    yield page, session, errors
-    page.close()
-
-
 @pytest.fixture
-def ui(shared):
-    page, session, errors = shared
+def ui(open_session):
+    page, session, errors = open_session
     open_tab(page, "Data")
     open_tab(page, "Picture")
     yield page, session
