@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from hybridpm.model.design import Design
 
-from . import layout
+from . import layout, viser_hooks  # noqa: F401  (viser_hooks: viser's icon cache)
 from .binding import Binder
 from .jobs import Scheduler
 from .shared import Shared

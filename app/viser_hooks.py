@@ -13,6 +13,10 @@ This module, the one place that touches viser's internals, adds:
   app's client script (:data:`CLIENT_SCRIPT`).
 - :class:`UploadGuard`: an upload is refused by its declared size before any part is
   buffered, and the bytes in flight are bounded per client and in total.
+- :func:`svg_from_icon`, an icon cache: viser re-opens its icon archive (about 90,000
+  entries) for every icon past the 32 it caches, and again for every tab of a tab group each
+  time a tab is added; one session of this app uses more icons than that, so building a tab's
+  GUI took over a second.  The archive is now read once per process and each icon once.
 
 Both are installed per server: :func:`serving` hands the guard to the next viser server
 that starts listening.
@@ -22,12 +26,14 @@ from __future__ import annotations
 
 import base64
 import contextlib
+import functools
 import gzip
 import hashlib
 import hmac
 import http
 import re
 import threading
+import zipfile
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -35,6 +41,8 @@ from urllib.parse import parse_qs, urlsplit
 
 import viser
 import viser._gui_api as _gui_api
+import viser._gui_handles as _gui_handles
+import viser._icons as _icons
 import websockets.asyncio.server as _ws_server
 from websockets.datastructures import Headers
 from websockets.http11 import Response
@@ -278,8 +286,24 @@ def _guarded_start(self, client_id, message):
     return _start(self, client_id, message)
 
 
+@functools.cache
+def _icon_archive() -> zipfile.ZipFile:
+    return zipfile.ZipFile(_icons.ICONS_DIR / "tabler-icons.zip")
+
+
+_icon_lock = threading.Lock()
+
+
+@functools.cache
+def svg_from_icon(icon_name: str) -> str:
+    """The SVG text of one of viser's icons (read once per process)."""
+    with _icon_lock:  # one archive handle: its reads must not interleave
+        return _icon_archive().read(f"{icon_name}.svg").decode("utf-8")
+
+
 _ws_server.serve = _guarded_serve
 _gui_api.GuiApi._handle_file_transfer_start = _guarded_start
+_gui_api.svg_from_icon = _gui_handles.svg_from_icon = svg_from_icon
 
 
 @contextlib.contextmanager
