@@ -1,5 +1,9 @@
 """Starting the app from the command line: URL printed, page served, Ctrl-C and SIGTERM stop
-it; an address it cannot listen on fails at once with one line and exit code 2."""
+it; an address it cannot listen on fails at once with one line and exit code 2.
+
+The programs run as processes where the process matters (signals, the exit code a shell
+sees); the refusals run their entry points in this process (the same code, without seconds
+of start-up per case)."""
 
 import re
 import signal
@@ -11,6 +15,12 @@ import urllib.request
 
 import numpy as np
 import pytest
+
+import app.main as app_main
+from hybridpm.cli.main import main as cli_main
+
+#: The entry points of ``python -m app`` and ``hybridpm serve``.
+ENTRIES = {"app": app_main.main, "serve": lambda argv: cli_main(["serve", *argv])}
 
 
 @pytest.mark.parametrize(
@@ -42,40 +52,55 @@ def test_the_app_serves_on_loopback_and_stops_on_ctrl_c_or_sigterm(command, stop
             proc.kill()
 
 
-def _refused(args: list[str]) -> str:
-    """stderr of a start that must fail at once with exit code 2 and one line."""
-    proc = subprocess.run([sys.executable, *args], capture_output=True, text=True, timeout=30)
-    assert proc.returncode == 2, proc.stderr
-    assert len(proc.stderr.strip().splitlines()) == 1 and "Traceback" not in proc.stderr
-    assert "running at" not in proc.stdout
-    return proc.stderr
+def _refused(capsys, entry: str, args: list[str], one_line: bool = True) -> str:
+    """stderr of a start that must fail at once with exit code 2 (and one line: not a usage
+    error, which argparse prints below the usage)."""
+    try:
+        code = ENTRIES[entry](args)
+    except SystemExit as exc:  # argparse's usage errors
+        code = exc.code
+    out, err = capsys.readouterr()
+    assert code == 2, err
+    assert "Traceback" not in err and (len(err.strip().splitlines()) == 1 or not one_line)
+    assert "running at" not in out
+    return err
 
 
 @pytest.mark.parametrize(
-    "args, needle",
+    "entry, args, needle",
     [
-        (["-m", "app", "--port", "70000"], "port must be in 0..65535"),
-        (["-m", "hybridpm.cli", "serve", "--port", "-1"], "port must be in 0..65535"),
-        (["-m", "app", "--host", "10.255.255.1", "--port", "0", "--token"], "not an address of this machine"),
-        (["-m", "app", "--host", "no-such-host.invalid", "--port", "0", "--token"], "cannot resolve"),
+        ("app", ["--port", "70000"], "port must be in 0..65535"),
+        ("serve", ["--port", "-1"], "port must be in 0..65535"),
+        (
+            "app",
+            ["--host", "10.255.255.1", "--port", "0", "--token"],
+            "not an address of this machine",
+        ),
+        ("app", ["--host", "no-such-host.invalid", "--port", "0", "--token"], "cannot resolve"),
     ],
 )
-def test_an_address_it_cannot_listen_on_fails_at_once(args, needle):
-    assert needle in _refused(args)
+def test_an_address_it_cannot_listen_on_fails_at_once(capsys, entry, args, needle):
+    assert needle in _refused(capsys, entry, args)
 
 
 def test_a_taken_port_is_an_error_not_the_next_port():
+    # As a process: the exit code and the one line are what a shell sees.
     with socket.socket() as taken:
         taken.bind(("127.0.0.1", 0))
         taken.listen()
         port = taken.getsockname()[1]
-        err = _refused(["-m", "app", "--port", str(port)])
-    assert f"127.0.0.1:{port}" in err and "already in use" in err
+        proc = subprocess.run(
+            [sys.executable, "-m", "app", "--port", str(port)],
+            capture_output=True,
+            text=True,
+            timeout=60,
+        )
+    assert proc.returncode == 2 and len(proc.stderr.strip().splitlines()) == 1
+    assert f"127.0.0.1:{port}" in proc.stderr and "already in use" in proc.stderr
+    assert "Traceback" not in proc.stderr and "running at" not in proc.stdout
 
 
 def test_a_port_taken_after_the_check_stops_the_server_viser_moved(monkeypatch):
-    import app.main as app_main
-
     # The port is taken between the check and viser's bind: viser takes the next port.
     monkeypatch.setattr(app_main, "check_address", lambda host, port: None)
     with socket.socket() as taken:
@@ -89,7 +114,6 @@ def test_a_port_taken_after_the_check_stops_the_server_viser_moved(monkeypatch):
 
 
 def test_a_start_state_from_a_design_file_and_a_pose(tmp_path, make_session):
-    import app.main as app_main
     from hybridpm.io.designfile import write_design
     from hybridpm.model.design import Design
 
@@ -114,8 +138,8 @@ def test_a_start_state_from_a_design_file_and_a_pose(tmp_path, make_session):
         ("", None, "cannot read"),
     ],
 )
-def test_a_bad_start_state_is_a_usage_error(tmp_path, design_text, pose, needle):
-    args = ["-m", "app", "--port", "0"]
+def test_a_bad_start_state_is_a_usage_error(capsys, tmp_path, design_text, pose, needle):
+    args = ["--port", "0"]
     if design_text is not None:
         path = tmp_path / "d.json"
         if design_text:
@@ -123,15 +147,11 @@ def test_a_bad_start_state_is_a_usage_error(tmp_path, design_text, pose, needle)
         args += ["--design", str(path)]
     if pose is not None:
         args += ["--pose", *pose]
-    proc = subprocess.run([sys.executable, *args], capture_output=True, text=True, timeout=30)
-    assert proc.returncode == 2 and needle in proc.stderr and "Traceback" not in proc.stderr
-    assert "running at" not in proc.stdout
+    assert needle in _refused(capsys, "app", args, one_line=False)
 
 
 def test_a_ctrl_c_as_the_address_is_printed_still_stops_the_server(monkeypatch, capsys):
     import builtins
-
-    import app.main as app_main
 
     class Running:
         url, stopped = "http://127.0.0.1:1/", False
