@@ -19,6 +19,10 @@ CHROMIUM_ARGS = [
     "--disable-sync",
     "--enable-unsafe-swiftshader",
 ]
+#: The page size of the browser tests: a laptop's.  The 3D view is drawn in software here
+#: (SwiftShader), continuously, at a cost that grows with the pixels: a larger page slows
+#: every test beside it.
+VIEWPORT = {"width": 1024, "height": 768}
 # Console noise of headless software rendering, not errors of the app.
 HARMLESS_CONSOLE = ("WebGL", "GPU stall", "swiftshader", "Automatic fallback to software")
 

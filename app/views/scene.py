@@ -168,8 +168,10 @@ class SceneView(View):
     def build(self) -> None:
         state = self.state
         # Plain lights, no image-based environment: its map is filtered on the GPU when the
-        # page opens, which takes seconds where WebGL runs in software.
+        # page opens, which takes seconds where WebGL runs in software.  No shadows: their
+        # map is one more pass over the scene in every frame, and viser draws continuously.
         self.scene.configure_environment_map(hdri=None)
+        self.scene.configure_default_lights(cast_shadow=False)
         self.mechanism = MechanismView(self.scene, state.design)
         self.mechanism.update(state.pose, state.pose_state.bad_legs)
         self.mechanism.set_tool(state.tool)

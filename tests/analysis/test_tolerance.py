@@ -23,7 +23,7 @@ from hybridpm.analysis.tolerance import (
     tolerance_study,
     tolerance_vector,
 )
-from hybridpm.engine import Cancelled, Engine
+from hybridpm.engine import Cancelled
 from hybridpm.model.toolframe import ToolFrame
 
 PARAMS = GeometryParameters(DEFAULT)
@@ -232,16 +232,15 @@ def test_a_study_stops_when_cancelled_or_when_its_progress_raises(monkeypatch):
         tolerance_study(DEFAULT, poses, TOL, 256, progress=stop)
 
 
-def test_a_local_cluster_gives_the_serial_result_exactly(monkeypatch):
+def test_a_local_cluster_gives_the_serial_result_exactly(monkeypatch, local_engine):
     monkeypatch.setattr(tolerance, "BATCH_PAIRS", 2048)
     design = perturbed(DEFAULT, 3)
     params = GeometryParameters(design)
     tol = tolerance_vector(params, base=0.05, piston_offset=0.02)
     poses = candidate_poses(design, 9, seed=1)
     serial = tolerance_study(design, poses, tol, 512, seed=6, validate=4)
-    with Engine(workers=2) as engine:
-        assert not engine.serial
-        local = tolerance_study(design, poses, tol, 512, seed=6, validate=4, engine=engine)
+    assert not local_engine.serial
+    local = tolerance_study(design, poses, tol, 512, seed=6, validate=4, engine=local_engine)
     for kind, values in _fields(local).items():
         for got, expected in zip(values, _fields(serial)[kind], strict=True):
             np.testing.assert_array_equal(got, expected, err_msg=kind)

@@ -122,7 +122,7 @@ def open_session(app, browser):
 @pytest.fixture(scope="module")
 def browser(tmp_path_factory):
     """A headless Chromium (Debian's) driven by Playwright, one per test module."""
-    from browser import CHROMIUM, CHROMIUM_ARGS
+    from browser import CHROMIUM, CHROMIUM_ARGS, VIEWPORT
     from playwright.sync_api import sync_playwright
 
     with sync_playwright() as p:
@@ -131,7 +131,7 @@ def browser(tmp_path_factory):
             executable_path=CHROMIUM,
             args=CHROMIUM_ARGS,
             headless=True,
-            viewport={"width": 1400, "height": 900},
+            viewport=VIEWPORT,
             accept_downloads=True,
         )
         yield context

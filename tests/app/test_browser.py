@@ -8,7 +8,7 @@ from io import BytesIO
 
 import numpy as np
 import pytest
-from browser import number_box, open_page, open_tab, slider_thumb, type_keys, wait_for
+from browser import VIEWPORT, number_box, open_page, open_tab, slider_thumb, type_keys, wait_for
 from PIL import Image
 from support import DEFAULT
 
@@ -318,8 +318,10 @@ def test_a_copied_link_opens_the_same_state_and_mode_in_a_second_page(ui, app, b
         )
         labels = ["Motors", "Pistons"]
         wait_for(
-            lambda: [number_box(other, n).input_value() for n in labels]
-            == [number_box(page, n).input_value() for n in labels],
+            lambda: (
+                [number_box(other, n).input_value() for n in labels]
+                == [number_box(page, n).input_value() for n in labels]
+            ),
             what="the same readouts",
         )
         selected = (
@@ -373,7 +375,7 @@ def test_every_mode_shows_one_row_of_tabs_and_its_first_control_without_scrollin
             layout = mode_layout(page, mode)
             assert layout["bottom"] <= layout["height"], (mode, size, layout["first"])
     finally:
-        page.set_viewport_size({"width": 1400, "height": 900})
+        page.set_viewport_size(VIEWPORT)
 
 
 def test_two_pages_are_independent_and_closing_frees_a_session(app, browser):
@@ -405,11 +407,18 @@ def test_the_demonstration_moves_the_platform_and_a_double_click_stops_it(ui):
         what="the x slider to follow",
     )
     # A double-click on the 3D view, left of the control panel; its two clicks a little
-    # apart, as the browser throttles what it sends.
-    page.mouse.click(400, 450)
-    page.wait_for_timeout(250)
-    page.mouse.click(400, 450)
-    wait_for(lambda: not session.state.demo_running, what="the double-click to stop it")
+    # apart, as the browser throttles what it sends.  A browser short of CPU may deliver
+    # them further apart than a double-click: then, as a person would, double-click again.
+    for _ in range(3):
+        page.mouse.click(400, 450)
+        page.wait_for_timeout(250)
+        page.mouse.click(400, 450)
+        try:
+            wait_for(lambda: not session.state.demo_running, timeout=8, what="the double-click")
+            break
+        except AssertionError:
+            continue
+    assert not session.state.demo_running, "three double-clicks did not stop the demonstration"
     wait_for(
         lambda: not page.get_by_role("checkbox", name="Demonstration").is_checked(), what="the box"
     )

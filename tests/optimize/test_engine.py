@@ -28,10 +28,9 @@ TASK = {
 }
 
 
-@pytest.fixture(scope="module")
-def local():
-    with Engine(workers=2) as engine:
-        yield engine
+@pytest.fixture
+def local(local_engine):
+    return local_engine
 
 
 def _free_port() -> int:
@@ -88,13 +87,11 @@ def external():
         yield engine
         engine.close()
     finally:
-        for p in procs[::-1]:
-            p.terminate()
+        # A dask worker that is terminated tries to reach its scheduler for seconds before
+        # it exits; nothing of the cluster's own shutdown is under test.
         for p in procs:
-            try:
-                p.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                p.kill()
+            p.kill()
+            p.wait()
 
 
 @pytest.mark.parametrize("where", ["serial", "local"])
