@@ -18,6 +18,7 @@ from hybridpm.optimize import OBJECTIVES, Task, TaskError, load_task, task_from_
 from hybridpm.optimize.task import DESIGN_VARIABLES, MAX_GRID_POINTS
 
 from ..state.session import SessionState
+from .box import BoxInputs
 
 #: Largest task file accepted (bytes).
 MAX_BYTES = 5 * 2**20
@@ -117,16 +118,8 @@ class TaskBuilder:
         self.use_box = gui.add_checkbox(
             "Workspace box", True, hint="a grid about the current position, current orientation"
         )
-        self.box_size = gui.add_number(
-            "Box size (mm)", DEFAULT_BOX, min=0.0, step=10.0, hint="edge of the cube"
-        )
-        self.box_points = gui.add_number(
-            "Points per axis",
-            DEFAULT_POINTS,
-            min=1,
-            max=MAX_GRID_POINTS,
-            step=1,
-            hint="grid points along each edge",
+        self.box = BoxInputs(
+            gui, DEFAULT_BOX, DEFAULT_POINTS, MAX_GRID_POINTS, hint="grid points along each edge"
         )
         self.min_conditioning = gui.add_number(
             "Least conditioning",
@@ -211,11 +204,11 @@ class TaskBuilder:
 
     def _workspace(self) -> dict:
         shown = pose_to_display(self.state.pose)
-        points = self.box_points.value
+        size, points = self.box.values()
         return {
             "center": [float(v) for v in shown[:3]],
-            "size": float(self.box_size.value),
-            "points": int(points) if float(points).is_integer() else points,
+            "size": size,
+            "points": points,
             "orientations": [[float(v) for v in shown[3:]]],
         }
 

@@ -41,6 +41,7 @@ from hybridpm.model.pose import box_grid
 from hybridpm.model.toolframe import ToolFrame
 
 from ..shared import SharedEngine
+from .box import BoxInputs
 from .running import RunView
 
 #: Most machines sampled and most task poses of one study in the app.
@@ -230,17 +231,10 @@ class ToleranceView(RunView):
             self.seed = gui.add_number("Seed", 0, min=0, step=1)
         with gui.add_folder("Task"):
             self.task = gui.add_dropdown("Task", TASKS, initial_value=TASKS[0])
-            self.box_size = gui.add_number(
-                "Box size (mm)", DEFAULT_BOX, min=0.0, step=10.0, hint="edge of the cube"
-            )
-            self.box_points = gui.add_number(
-                "Points per axis",
-                DEFAULT_BOX_POINTS,
-                min=1,
-                max=MAX_BOX_POINTS,
-                step=1,
+            self.box = BoxInputs(
+                gui, DEFAULT_BOX, DEFAULT_BOX_POINTS, MAX_BOX_POINTS,
                 hint="grid points along each edge, about the current position",
-            )
+            )  # fmt: skip
         self.add_run_controls(
             functools.partial(run_study, shared=self.ctx.shared.engine), "tolerance"
         )
@@ -275,14 +269,7 @@ class ToleranceView(RunView):
                 notes.append(f"The recording was thinned evenly to {MAX_POSES:,} poses.")
                 poses = thinned(poses, MAX_POSES)
         else:
-            size, points = float(self.box_size.value), self.box_points.value
-            if not (math.isfinite(size) and size >= 0):
-                raise ValueError(f"Box size must be a finite number >= 0 mm, got {size:g}")
-            if not (float(points).is_integer() and 1 <= points <= MAX_BOX_POINTS):
-                raise ValueError(
-                    f"Points per axis must be a whole number in 1..{MAX_BOX_POINTS}, got {points!r}"
-                )
-            n = int(points)
+            size, n = self.box.values()
             poses = box_poses(state.pose, size, n)
             label = f"a {size:g} mm box of {n}³ poses about the current pose"
         keep = usable(state.design, poses)

@@ -232,7 +232,10 @@ def test_a_task_built_from_the_session_holds_the_recording_and_the_box(session):
         state.set_pose(pose)
         recorded_poses.append(pose)
     state.stop_sampling()
-    builder.box_size.value, builder.box_points.value = 200.0, 2
+    builder.box.size.value, builder.box.points.value = 200.0, 51
+    assert not view.build_task() and view.task is None
+    assert "Points per axis must be a whole number in 1..50, got 51" in state.log[-1]
+    builder.box.points.value = 2
     assert view.build_task()
     task = view.task
     assert [name for name, _, _ in task.sources] == ["recording", "workspace"]

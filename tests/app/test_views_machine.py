@@ -452,7 +452,7 @@ def test_the_tolerance_study_is_the_cores_on_the_same_samples_and_refuses_bad_in
         view.tolerances[key].value = value
     view.tolerances["piston_offset"].value = 0.0
     view.samples.value, view.distribution.value, view.seed.value = 2048, "uniform", 3
-    view.box_size.value, view.box_points.value = 100.0, 3
+    view.box.size.value, view.box.points.value = 100.0, 3
     assert view.run()
     wait(view.job)
     # The task: a 3 x 3 x 3 grid 50 mm either side of the position, at its orientation.
@@ -505,7 +505,7 @@ def test_the_tolerance_study_is_the_cores_on_the_same_samples_and_refuses_bad_in
     state.set_tool(None)
     # Cancelled, a study leaves the results as they were.
     result = view.result
-    view.samples.value, view.box_points.value = 50_000, 10
+    view.samples.value, view.box.points.value = 50_000, 10
     view.task.value = "Workspace box"
     assert view.run()
     view.cancel()
@@ -526,7 +526,7 @@ def refused_studies_keep_the_previous_results(session):
     for handle, value, why in (
         (view.tolerances["base"], -0.1, "Base points (mm) must be a finite number >= 0"),
         (view.samples, 200_000, "Samples must be a whole number in 1..100,000"),
-        (view.box_points, 11, "Points per axis must be a whole number in 1..10"),
+        (view.box.points, 11, "Points per axis must be a whole number in 1..10"),
     ):
         previous = handle.value
         handle.value = value
@@ -546,7 +546,7 @@ def test_a_large_tolerance_study_runs_on_the_shared_engine_with_the_same_result(
 ):
     state, view = session.state, session.view(ToleranceView)
     view.tolerances["base"].value, view.tolerances["piston_offset"].value = 0.05, 0.0
-    view.samples.value, view.box_points.value = 512, 2
+    view.samples.value, view.box.points.value = 512, 2
     assert view.run()
     wait(view.job)
     local = view.result
