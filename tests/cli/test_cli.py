@@ -1,6 +1,7 @@
 """The hybridpm console script: kinematics sub-commands and bad input."""
 
 import json
+import shlex
 import subprocess
 import sys
 
@@ -15,6 +16,11 @@ from hybridpm.kinematics.inverse import LIMIT_NAMES, sphere_angles
 from hybridpm.model.units import actuators_to_display, pose_from_display
 
 
+def sh(line: str) -> list[str]:
+    """The words of a command line (as a shell splits it)."""
+    return shlex.split(line)
+
+
 def run(capsys, *argv):
     code = main(list(argv))
     out, err = capsys.readouterr()
@@ -24,21 +30,9 @@ def run(capsys, *argv):
 def test_ik_json_imidas_example(capsys):
     code, out, _ = run(
         capsys,
-        "ik",
-        "--inner-radius",
-        "1500",
-        "--outer-radius",
-        "2000",
-        "--stroke",
-        "4000",
-        "--pose",
-        "0",
-        "1",
-        "2796",
-        "0",
-        "0",
-        "0",
-        "--json",
+        *sh(
+            "ik --inner-radius 1500 --outer-radius 2000 --stroke 4000 --pose 0 1 2796 0 0 0 --json"
+        ),
     )
     data = json.loads(out)
     assert code == 0 and data["reachable"] is True
@@ -49,18 +43,7 @@ def test_ik_json_imidas_example(capsys):
 def test_ik_text_reports_unreachable_limits_with_exit_code_1(capsys):
     code, out, _ = run(
         capsys,
-        "ik",
-        "--inner-radius",
-        "1000",
-        "--outer-radius",
-        "1500",
-        "--pose",
-        "0",
-        "0",
-        "3500",
-        "0",
-        "0",
-        "0",
+        *sh("ik --inner-radius 1000 --outer-radius 1500 --pose 0 0 3500 0 0 0"),
     )
     assert (
         code == 1
@@ -117,19 +100,7 @@ def test_ik_json_lists_the_violated_limits_in_display_units(capsys, tmp_path, po
 def test_ik_json_of_a_reachable_pose_lists_no_violation(capsys):
     code, out, _ = run(
         capsys,
-        "ik",
-        "--inner-radius",
-        "1000",
-        "--outer-radius",
-        "1500",
-        "--pose",
-        "0",
-        "0",
-        "2000",
-        "0",
-        "0",
-        "0",
-        "--json",
+        *sh("ik --inner-radius 1000 --outer-radius 1500 --pose 0 0 2000 0 0 0 --json"),
     )
     assert code == 0 and json.loads(out)["violations"] == []
 
@@ -141,12 +112,7 @@ def test_fk_json_round_trip(capsys):
     rad[3:] = np.radians(rad[3:])
     act = inverse_kinematics(d, rad)
     args = [
-        "fk",
-        "--inner-radius",
-        "1000",
-        "--outer-radius",
-        "1500",
-        "--motors",
+        *sh("fk --inner-radius 1000 --outer-radius 1500 --motors"),
         *map(str, np.degrees(act[:3])),
         "--pistons",
         *map(str, act[3:]),
@@ -165,20 +131,9 @@ def test_fk_json_round_trip(capsys):
 def test_fk_no_solution_is_reported(capsys):
     code, out, _ = run(
         capsys,
-        "fk",
-        "--inner-radius",
-        "1000",
-        "--outer-radius",
-        "1500",
-        "--motors",
-        "90",
-        "90",
-        "90",
-        "--pistons",
-        "10",
-        "10",
-        "8000",
-        "--json",
+        *sh(
+            "fk --inner-radius 1000 --outer-radius 1500 --motors 90 90 90 --pistons 10 10 8000 --json"
+        ),
     )
     data = json.loads(out)
     assert code == 1 and data["converged"] is False and data["pose"] is None
@@ -188,76 +143,23 @@ def test_fk_no_solution_is_reported(capsys):
     "argv, needle",
     [
         (
-            [
-                "ik",
-                "--inner-radius",
-                "2000",
-                "--outer-radius",
-                "1500",
-                "--pose",
-                "0",
-                "0",
-                "1",
-                "0",
-                "0",
-                "0",
-            ],
+            sh("ik --inner-radius 2000 --outer-radius 1500 --pose 0 0 1 0 0 0"),
             "outer_radius",
         ),
         (
-            ["ik", "--inner-radius", "1000", "--outer-radius", "1500", "--pose", "0", "0", "1"],
+            sh("ik --inner-radius 1000 --outer-radius 1500 --pose 0 0 1"),
             "--pose",
         ),
         (
-            [
-                "ik",
-                "--inner-radius",
-                "abc",
-                "--outer-radius",
-                "1500",
-                "--pose",
-                "0",
-                "0",
-                "1",
-                "0",
-                "0",
-                "0",
-            ],
+            sh("ik --inner-radius abc --outer-radius 1500 --pose 0 0 1 0 0 0"),
             "--inner-radius",
         ),
         (
-            [
-                "ik",
-                "--inner-radius",
-                "1000",
-                "--outer-radius",
-                "1500",
-                "--pose",
-                "nan",
-                "0",
-                "1",
-                "0",
-                "0",
-                "0",
-            ],
+            sh("ik --inner-radius 1000 --outer-radius 1500 --pose nan 0 1 0 0 0"),
             "finite",
         ),
         (
-            [
-                "fk",
-                "--inner-radius",
-                "1000",
-                "--outer-radius",
-                "1500",
-                "--motors",
-                "90",
-                "90",
-                "90",
-                "--pistons",
-                "1",
-                "-1",
-                "1",
-            ],
+            sh("fk --inner-radius 1000 --outer-radius 1500 --motors 90 90 90 --pistons 1 -1 1"),
             "positive",
         ),
         (["nonsense"], "invalid choice"),
@@ -273,21 +175,9 @@ def test_console_script_runs_as_a_program():
     proc = subprocess.run(
         [
             sys.executable,
-            "-m",
-            "hybridpm.cli",
-            "ik",
-            "--inner-radius",
-            "1000",
-            "--outer-radius",
-            "1500",
-            "--pose",
-            "0",
-            "0",
-            "2000",
-            "0",
-            "0",
-            "0",
-            "--json",
+            *sh(
+                "-m hybridpm.cli ik --inner-radius 1000 --outer-radius 1500 --pose 0 0 2000 0 0 0 --json"
+            ),
         ],
         capture_output=True,
         text=True,
