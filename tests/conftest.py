@@ -1,4 +1,4 @@
-"""Shared fixtures: the default design and one local dask cluster for the whole run."""
+"""Shared fixtures: the default design and a local dask cluster."""
 
 from __future__ import annotations
 
@@ -14,9 +14,10 @@ def design() -> Design:
     return DEFAULT
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope="module")
 def local_engine():
-    """An engine on a local dask cluster of two worker processes, started once per run
-    (starting one takes seconds); tests must leave it as they found it."""
+    """An engine on a local dask cluster of two worker processes, one per test module:
+    starting one takes seconds, and its idle workers' heartbeats would cost CPU through
+    the rest of the run."""
     with Engine(workers=2) as engine:
         yield engine
