@@ -17,6 +17,9 @@ This module, the one place that touches viser's internals, adds:
   entries) for every icon past the 32 it caches, and again for every tab of a tab group each
   time a tab is added; one session of this app uses more icons than that, so building a tab's
   GUI took over a second.  The archive is now read once per process and each icon once.
+- :func:`cast_assigned`, viser's cast of a value assigned to a handle's property, with the
+  same results: viser's own builds its four array type hints anew on every assignment, most
+  of the cost of an assignment, and a pose change makes dozens.
 
 Both are installed per server: :func:`serving` hands the guard to the next viser server
 that starts listening.
@@ -39,7 +42,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from urllib.parse import parse_qs, urlsplit
 
+import numpy as np
+import numpy.typing as npt
 import viser
+import viser._assignable_props_api as _props
 import viser._gui_api as _gui_api
 import viser._gui_handles as _gui_handles
 import viser._icons as _icons
@@ -301,7 +307,29 @@ def svg_from_icon(icon_name: str) -> str:
         return _icon_archive().read(f"{icon_name}.svg").decode("utf-8")
 
 
+_cast = _props.AssignablePropsBase._cast_value_recursive
+_ARRAY_HINTS = {npt.NDArray[t]: t for t in (np.float16, np.float32, np.float64)}
+_COLOR_HINT = npt.NDArray[np.uint8]
+
+
+def cast_assigned(self, hint, value, prop_name: str):
+    """What viser's ``_cast_value_recursive`` makes of ``value`` assigned to ``prop_name``
+    (type hint ``hint``), with the hints built once."""
+    try:
+        dtype = _ARRAY_HINTS.get(hint)
+    except TypeError:  # an unhashable hint: viser's own path
+        return _cast(self, hint, value, prop_name)
+    if dtype is not None:
+        return np.asarray(value).astype(dtype)
+    if hint == _COLOR_HINT and "color" in prop_name:
+        return _props.colors_to_uint8(value)
+    if isinstance(value, tuple):  # viser's own path, which casts each element
+        return _cast(self, hint, value, prop_name)
+    return value
+
+
 _ws_server.serve = _guarded_serve
+_props.AssignablePropsBase._cast_value_recursive = cast_assigned
 _gui_api.GuiApi._handle_file_transfer_start = _guarded_start
 _gui_api.svg_from_icon = _gui_handles.svg_from_icon = svg_from_icon
 

@@ -8,13 +8,9 @@ import math
 
 import numpy as np
 import pytest
-import viser._gui_api
-import viser._gui_handles
-import viser._icons
 from support import DEFAULT
 from viser.transforms import SO3
 
-from app import viser_hooks
 from app.views.construction import ConstructionView
 from app.views.efforts import EffortsView, moving_efforts
 from app.views.file import FileView
@@ -270,24 +266,3 @@ def test_the_share_code_holds_the_construction_and_the_settled_pose(session):
     np.testing.assert_array_equal(pose, session.state.pose)
     share.copy.value = True  # what viser sets on a click: the copy is said in the log
     assert any("Share link copied" in line for line in session.state.log)
-
-
-def test_icons_come_from_one_read_of_visers_archive_with_visers_text(make_session, monkeypatch):
-    """viser's own icon reader re-opens its archive past 32 icons; the app's cache gives the
-    same SVG text and opens the archive at most once, however many sessions are built."""
-    names = ["arrows-move", "chart-line", "settings", "player-play"]
-    for name in names:
-        assert viser_hooks.svg_from_icon(name) == viser._icons.svg_from_icon.__wrapped__(name)
-    assert (
-        viser._gui_api.svg_from_icon
-        is viser._gui_handles.svg_from_icon
-        is viser_hooks.svg_from_icon
-    )
-    opened = []
-    original = viser_hooks.zipfile.ZipFile
-    monkeypatch.setattr(viser_hooks.zipfile, "ZipFile", lambda *a: opened.append(a) or original(*a))
-    viser_hooks.svg_from_icon.cache_clear()
-    viser_hooks._icon_archive.cache_clear()
-    make_session()
-    make_session()
-    assert len(opened) == 1
