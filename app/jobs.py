@@ -451,7 +451,10 @@ class Player:
 
     @property
     def running(self) -> bool:
-        return self._timer is not None
+        """True while the motion plays.  Read under the owner's lock: the last frame and the
+        end handling that follows it are one change to a reader in another thread."""
+        with self._owner.lock:
+            return self._timer is not None
 
     def start(self, offset: float = 0.0) -> None:
         """Start (or restart) at motion time ``offset`` (s); the first frame runs at once."""

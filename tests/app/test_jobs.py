@@ -302,3 +302,19 @@ def test_a_turn_is_held_by_one_at_a_time_and_a_waiter_can_give_up():
             with turn.hold(waiting):
                 pytest.fail("the turn was taken twice")
     assert len(calls) == 3 and not turn.busy
+
+
+def test_a_player_is_seen_running_until_its_end_handling_is_done(scheduler):
+    # A reader in another thread (a view, a test) must not see the motion stopped while the
+    # end of the motion is still being handled (its last pose and message not yet there).
+    ended, seen = threading.Event(), []
+
+    def on_end():
+        time.sleep(0.2)
+        ended.set()
+
+    player = Player(scheduler, owner(), lambda t: t < 0.05, rate=100.0, on_end=on_end)
+    player.start()
+    wait_for(lambda: not player.running or seen.append(ended.is_set()), what="the end")
+    assert ended.is_set()
+    assert seen and not any(seen)
