@@ -104,3 +104,11 @@ def set_number(page, label: str, value: float) -> None:
 
 def open_tab(page, name: str) -> None:
     page.get_by_role("tab", name=name).click()
+
+
+def scene_point(page) -> tuple[float, float]:
+    """A point of the 3D view clear of the control panel: a quarter of the way in from its
+    left edge, half-way down (page coordinates, for ``page.mouse.click``: a locator's click
+    waits for frames to settle, which here can part a double-click's clicks by seconds)."""
+    box = page.locator("canvas[data-engine^='three']").first.bounding_box()
+    return box["x"] + 0.25 * box["width"], box["y"] + 0.5 * box["height"]

@@ -8,7 +8,16 @@ from io import BytesIO
 
 import numpy as np
 import pytest
-from browser import VIEWPORT, number_box, open_page, open_tab, slider_thumb, type_keys, wait_for
+from browser import (
+    VIEWPORT,
+    number_box,
+    open_page,
+    open_tab,
+    scene_point,
+    slider_thumb,
+    type_keys,
+    wait_for,
+)
 from PIL import Image
 from support import DEFAULT
 
@@ -173,7 +182,7 @@ def test_keys_nudge_the_pose_by_the_step_shown_and_start_and_stop_the_demonstrat
     state = session.state
     type_keys(number_box(page, "Key step"), "2")
     wait_for(lambda: state.keys.step == (2.0, 1.0), what="the typed key step")
-    page.mouse.click(400, 450)  # the 3D view: the keys are no longer a box's
+    page.mouse.click(*scene_point(page))  # the keys are no longer a box's
     for key in ("ArrowRight", "ArrowRight", "ArrowRight", "Shift+ArrowDown", "Control+ArrowLeft"):
         page.keyboard.press(key)
     expected = DEFAULT.reset_pose + [6.0, 0, -2.0, -np.radians(1.0), 0, 0]
@@ -409,10 +418,11 @@ def test_the_demonstration_moves_the_platform_and_a_double_click_stops_it(ui):
     # A double-click on the 3D view, left of the control panel; its two clicks a little
     # apart, as the browser throttles what it sends.  A browser short of CPU may deliver
     # them further apart than a double-click: then, as a person would, double-click again.
+    point = scene_point(page)
     for _ in range(3):
-        page.mouse.click(400, 450)
+        page.mouse.click(*point)
         page.wait_for_timeout(250)
-        page.mouse.click(400, 450)
+        page.mouse.click(*point)
         try:
             wait_for(lambda: not session.state.demo_running, timeout=8, what="the double-click")
             break
