@@ -4,6 +4,7 @@ trigonometry replaced by comparisons of cosines (for workspaces of a million pos
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -91,6 +92,19 @@ class LimitBounds:
         self.motor_lo, self.motor_hi = each(motor[:, 0]), each(motor[:, 1])
         self.motor_free = bool(np.all((motor[:, 0] <= -math.pi) & (motor[:, 1] >= math.pi)))
         self.contact2 = each((2.0 * radii) ** 2)
+
+
+@functools.lru_cache(maxsize=32)
+def limit_bounds_of(design: Design, leg_radius: float) -> LimitBounds:
+    """The :class:`LimitBounds` of one design, read-only and kept: a workspace or a yaw scan
+    checks the same design over and over, and building them costs as much as checking a
+    few hundred poses."""
+    lim = LimitBounds(design, leg_radius)
+    for value in vars(lim).values():
+        for array in value if isinstance(value, tuple) else (value,):
+            if isinstance(array, np.ndarray):
+                array.flags.writeable = False
+    return lim
 
 
 # The fields of a design that limit_arrays reads, besides its leg frames.
@@ -195,7 +209,7 @@ def _clear_survivors(
 
 def _lean(design: Design, radius: float, rotations, t: np.ndarray) -> np.ndarray:
     """Lean verdicts for positions t (n, 3); ``rotations(index)`` gives R for those rows."""
-    lim = LimitBounds(design, radius)
+    lim = limit_bounds_of(design, radius)
     ok = np.empty(t.shape[0], dtype=bool)
 
     def joints(rows: slice) -> None:
@@ -298,7 +312,7 @@ def reachable_grid(
     if len(coords) != 3 or any(c.ndim != 1 or not np.all(np.isfinite(c)) for c in coords):
         raise ValueError("axes must be three 1-D arrays of finite coordinates")
     shape = tuple(c.size for c in coords)
-    lim = LimitBounds(design, radius)
+    lim = limit_bounds_of(design, radius)
     # Leg components at every coordinate, (6, n_k): the constant part plus the coordinate,
     # as in _leg_components.
     comp = [

@@ -7,12 +7,18 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from support import DEFAULT, IMIDAS, zero_length_cases
+from support import DEFAULT, IMIDAS, perturbed, zero_length_cases
 
 from hybridpm import Design
 from hybridpm.analysis.interference import LEG_PAIRS, leg_clearances, segment_distance
 from hybridpm.analysis.limits import check_limits, default_leg_radius, stewart_counterpart
-from hybridpm.analysis.reachable import reachable_grid, reachable_mask, reachable_positions
+from hybridpm.analysis.reachable import (
+    LimitBounds,
+    limit_bounds_of,
+    reachable_grid,
+    reachable_mask,
+    reachable_positions,
+)
 from hybridpm.model.pose import platform_anchors
 
 coords = st.floats(-10.0, 10.0)
@@ -276,3 +282,20 @@ def test_a_leg_of_zero_length_is_a_point_for_interference(case):
             expected = segment_distance(B[i], A[i], B[j], A[j])
         assert gaps[k] == pytest.approx(expected, rel=1e-9, abs=1e-9)
     assert not report.ok[0]
+
+
+@pytest.mark.parametrize("design", [DEFAULT, perturbed(DEFAULT, 2)])
+def test_the_kept_limit_bounds_are_a_fresh_builds_and_read_only(design):
+    radius = default_leg_radius(design)
+    kept, fresh = limit_bounds_of(design, radius), LimitBounds(design, radius)
+    assert limit_bounds_of(design, radius) is kept
+    assert vars(kept).keys() == vars(fresh).keys()
+    for name, value in vars(fresh).items():
+        got = vars(kept)[name]
+        for a, b in zip(*(v if isinstance(v, tuple) else (v,) for v in (got, value)), strict=True):
+            if isinstance(b, np.ndarray):
+                np.testing.assert_array_equal(a, b, err_msg=name)
+                with pytest.raises(ValueError, match="read-only"):
+                    a[...] = 0
+            else:
+                assert a == b, name
