@@ -348,12 +348,14 @@ def prove_groups(ev: _Evaluation, required: float | None):
 
     poses = groups.centers[gi]
     proved, rho = proved_groups(
-        ev.arrays.limits.take(di),
-        tuple(c[:, di, 0] for c in ev.leg_base),
-        tuple(c[:, di, 0] for c in ev.leg_platform),
+        ev.arrays.limits,
+        di,
+        ev.arrays.base,
+        ev.arrays.platform,
         ev.arrays.planar,
-        ev._core_legs(di, poses),
-        tuple(prepared.rotation[k, 2, poses] for k in range(3)),
+        prepared.rotation,
+        prepared.position,
+        poses,
         groups.rotation[gi],
         groups.translation[gi],
     )
