@@ -7,11 +7,13 @@ import numpy as np
 import pytest
 from support import perturbed
 
+from hybridpm.analysis.interference import closest_parameters, reciprocal
 from hybridpm.analysis.reachable import reachable_mask
 from hybridpm.kinematics.jacobian import conditioning
 from hybridpm.optimize import load_task
 from hybridpm.optimize.batch import group_proofs, prepare
 from hybridpm.optimize.designs import DesignArrays
+from hybridpm.optimize.proofs import _closest
 
 #: A circle near the pistons' upper limit and tilts in a box: groups with room to spare,
 #: groups close to a limit and groups beyond it.
@@ -68,3 +70,17 @@ def test_what_a_group_proves_holds_at_every_pose_of_the_group(kind, spec):
     # Both outcomes occur, and most truly reachable groups are proved.
     assert min(counts["reach"]) > 0 and min(counts["near"]) > 0
     assert counts["reach"][1] >= 0.5 * counts["reachable"][1]
+
+
+def test_compiled_closest_points_equal_the_core():
+    # The compiled proofs' closest points of two segments, against the core's numpy
+    # version; parallel segments and a segment of zero length included.
+    rng = np.random.default_rng(4)
+    d1, d2, r = rng.standard_normal((3, 200, 3))
+    d2[0] = 2.5 * d1[0]
+    d1[1] = 0.0
+    b, c, f = (np.sum(u * w, axis=1) for u, w in ((d1, d2), (d1, r), (d2, r)))
+    a, e = np.sum(d1 * d1, axis=1), np.sum(d2 * d2, axis=1)
+    expected = closest_parameters(b, c, f, a, e, reciprocal(a), reciprocal(e))
+    got = np.array([_closest(*args) for args in zip(b, c, f, a, e, strict=True)]).T
+    np.testing.assert_allclose(got, expected, rtol=1e-12, atol=1e-15)
