@@ -1,17 +1,25 @@
 """Design optimisation: evaluations per second, the speed-up from 1 to 2 workers, and the
 wall time of the worked example.
 
-Run by hand: ``python benchmarks/bench_optimize.py``.  Targets: at least 2,000 design
-evaluations per second for a 1,000-pose task with efforts (on two cores), the worked
-example (``assets/tasks/circle_tilt.json``) in at most 60 s.  The baseline, measured in the
-same run, is the re-check of one design with the ordinary core functions
-(:class:`hybridpm.optimize.DesignCheck`), design by design.  The first evaluation in a
-process compiles the numba kernels or loads them from numba's on-disk cache; both are
-measured in fresh processes (the compilation with an empty cache directory).
+Run by hand: ``python benchmarks/bench_optimize.py [--against REV] [--quick]``.  Targets: at
+least 2,000 design evaluations per second for a 1,000-pose task with efforts (on two
+cores), the worked example (``assets/tasks/circle_tilt.json``) in at most 60 s.  The
+baseline, measured in the same run, is the re-check of one design with the ordinary core
+functions (:class:`hybridpm.optimize.DesignCheck`), design by design.  The first
+evaluation in a process compiles the numba kernels or loads them from numba's on-disk
+cache; both are measured in fresh processes (the compilation with an empty cache
+directory).
+
+``--against REV`` also measures the batch evaluation of the code of revision REV (``git
+archive`` into a temporary directory; its kernels compile there once): two processes,
+one per version, evaluate the same designs in turns, so that the other work on the
+machine weighs on both alike; the best of the rounds of each and their ratio are printed.
+``--quick`` leaves out the first-evaluation timings, the engine and the worked example.
 """
 
 from __future__ import annotations
 
+import argparse
 import os
 import subprocess
 import sys
@@ -78,21 +86,83 @@ def _first_call(cache_dir: str | None = None) -> float:
     return float(out.stdout.split()[-1])
 
 
-def main() -> None:
-    print(f"machine: {os.cpu_count()} cores, {_load()} (other work shares the cores)")
-    with tempfile.TemporaryDirectory() as empty:
-        compiled = _first_call(empty)
-    cached = _first_call()
-    print(
-        f"first evaluation in a process: {compiled:.1f} s compiling the numba kernels (empty "
-        f"cache), {cached:.2f} s loading them from the cache (once per process and worker)"
-    )
+def _blocks():
+    """The benchmark task prepared and its DESIGNS designs in blocks of BLOCK."""
     task = load_task(TASK)
     prepared = prepare(task, ["footprint", "peak_torque", "peak_force"])
-    rng = np.random.default_rng(1)
-    X = rng.uniform(*task.bounds, (DESIGNS, 2))
+    X = np.random.default_rng(1).uniform(*task.bounds, (DESIGNS, 2))
     blocks = [X[s : s + BLOCK] for s in range(0, DESIGNS, BLOCK)]
     evaluate_block(blocks[0], prepared)  # warm-up
+    return task, prepared, X, blocks
+
+
+def _serve() -> None:
+    """One pass over the blocks per line read, printing its designs per second."""
+    _, prepared, _, blocks = _blocks()
+    print("ready", flush=True)
+    for _ in sys.stdin:
+        seconds = best_of(lambda: [evaluate_block(b, prepared) for b in blocks], repeat=1)
+        print(DESIGNS / seconds, flush=True)
+
+
+def _against(rev: str, rounds: int = 7) -> None:
+    """The batch evaluation of this checkout and of revision ``rev``, in turns."""
+    root = Path(__file__).resolve().parents[1]
+    with tempfile.TemporaryDirectory() as tmp:
+        archive = subprocess.run(
+            ["git", "-C", str(root), "archive", rev, "hybridpm"], check=True, capture_output=True
+        ).stdout
+        subprocess.run(["tar", "-x", "-C", tmp], input=archive, check=True)
+        procs = {
+            label: subprocess.Popen(
+                [sys.executable, __file__, "--serve"],
+                env={**os.environ, "PYTHONPATH": tree},
+                stdin=subprocess.PIPE,
+                stdout=subprocess.PIPE,
+                text=True,
+            )
+            for label, tree in (("now", str(root)), (rev, tmp))
+        }
+        try:
+            for proc in procs.values():  # imports, compilation or cache load, warm-up
+                assert proc.stdout.readline().strip() == "ready"
+            rates = {label: [] for label in procs}
+            for _ in range(rounds):
+                for label, proc in procs.items():
+                    proc.stdin.write("go\n")
+                    proc.stdin.flush()
+                    rates[label].append(float(proc.stdout.readline()))
+        finally:
+            for proc in procs.values():
+                proc.stdin.close()
+                proc.wait()
+    best = {label: max(r) for label, r in rates.items()}
+    for label, rate in best.items():
+        per_pair = 1e9 / rate / TASK["samples"]
+        print(f"batch evaluation at {label}: {rate:,.0f} designs/s ({per_pair:.0f} ns per pair)")
+    print(f"ratio now / {rev}: x{best['now'] / best[rev]:.2f} (best of {rounds} rounds in turns)")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--against", metavar="REV", help="revision to compare the batch with")
+    parser.add_argument("--quick", action="store_true", help="the batch evaluation only")
+    parser.add_argument("--serve", action="store_true", help=argparse.SUPPRESS)
+    args = parser.parse_args()
+    if args.serve:
+        _serve()
+        return
+    print(f"machine: {os.cpu_count()} cores, {_load()} (other work shares the cores)")
+    if not args.quick:
+        with tempfile.TemporaryDirectory() as empty:
+            compiled = _first_call(empty)
+        cached = _first_call()
+        print(
+            f"first evaluation in a process: {compiled:.1f} s compiling the numba kernels "
+            f"(empty cache), {cached:.2f} s loading them from the cache (once per process "
+            "and worker)"
+        )
+    task, prepared, X, blocks = _blocks()
     cpu = time.process_time()
     seconds = best_of(lambda: [evaluate_block(b, prepared) for b in blocks], repeat=3)
     cpu = (time.process_time() - cpu) / 3
@@ -106,6 +176,11 @@ def main() -> None:
         f"{DESIGNS / cpu:,.0f} designs per CPU second ({cpu / DESIGNS / len(task.poses) * 1e9:.0f}"
         " ns per design and pose)"
     )
+    if args.against:
+        _against(args.against)
+    if args.quick:
+        print(f"machine at the end: {_load()}")
+        return
     rates = {}
     for workers in (1, 2):
         with Engine(workers=workers) as engine:
