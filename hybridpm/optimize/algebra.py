@@ -20,6 +20,7 @@ import math
 
 import numpy as np
 from numba import njit
+from numba.extending import intrinsic
 
 #: Options of every compiled routine: machine code cached on disk next to the module (one
 #: compilation per machine, not per process), numpy's handling of 1 / 0 and sqrt(-1).
@@ -27,6 +28,19 @@ JIT = dict(cache=True, error_model="numpy")
 #: The same for the routines a kernel calls per pair, inlined into it: a call that passes
 #: arrays costs reference counting (atomic operations) on each, more than the routine.
 INLINE = dict(JIT, inline="always")
+
+
+@intrinsic
+def select(typingctx, condition, a, b):
+    """``a if condition else b`` as one LLVM select: no branch, so that a loop of them
+    vectorises and compiles quickly (``if`` makes two blocks per choice)."""
+    if a != b:
+        return None
+
+    def codegen(context, builder, signature, args):
+        return builder.select(args[0], args[1], args[2])
+
+    return a(condition, a, b), codegen
 
 
 @njit(**INLINE)

@@ -254,7 +254,7 @@ def _row(out, v, lane, x, y, z, p0, p1, p2, scale, moment) -> None:
     out[row + 5 * LANES] = (p0 * y - p1 * x) * moment
 
 
-@njit(**INLINE)
+@njit(**JIT)
 def _jacobians(geometry, poses, di, pi, first, inputs, out) -> None:
     """H (36 entries), the arms R p and leg vectors d (18) (mm) and the motor legs'
     projections (a, b) = (d . e2, d . e1) (6) of the LANES pairs from ``first``, into

@@ -12,6 +12,7 @@ and not code built at import time.
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 #: Pairs per call of the lane routines (a multiple of the widest SIMD vector).
@@ -27,7 +28,7 @@ Arrays hold LANES pairs side by side: entry e of pair ``lane`` at ``e * LANES + 
 import numpy as np
 from numba import njit
 
-from .algebra import INLINE, JIT
+from .algebra import JIT, select
 
 LANES = {lanes}
 '''
@@ -60,6 +61,21 @@ def _a(i: int, j: int) -> str:
     return f"a{i}{j}"
 
 
+class _Names:
+    """Every assignment to a fresh variable (a00_0, a00_1, ...): straight code in static
+    single assignment form, which numba compiles far faster than reassignments."""
+
+    def __init__(self):
+        self.count: dict[str, int] = {}
+
+    def new(self, base: str) -> str:
+        self.count[base] = self.count.get(base, -1) + 1
+        return self[base]
+
+    def __getitem__(self, base: str) -> str:
+        return f"{base}_{self.count[base]}"
+
+
 def _at(entry: int, lanes: int) -> str:
     """The index of ``entry`` of the current lane."""
     return f"{entry * lanes} + lane" if entry else "lane"
@@ -72,50 +88,81 @@ def solve_source(lanes: int = LANES) -> str:
     The same operations in the same order as :func:`.algebra.lu_transposed` and
     :func:`.algebra.lu_solve` (bit for bit the same results): the pivot is the first
     largest |entry| of the column (NaN never wins), the rows are swapped with the
-    right-hand side along, the elimination forward-substitutes it.
+    right-hand side along, the elimination forward-substitutes it.  The pivoting takes
+    :func:`.algebra.select`, not ``if``: the loop body stays one block of straight code.
     """
     ind = " " * 8
     out = [
-        "@njit(**INLINE)",
+        "@njit(**JIT)",
         "def solve(H, Y, X):",
         '    """x = H^-T y for every lane (see :func:`hybridpm.optimize.unroll.solve_source`)."""',
         "    for lane in range(LANES):",
     ]
+    names = _Names()
     for i in range(6):
         for j in range(6):
-            out.append(f"{ind}{_a(i, j)} = H[{_at(6 * j + i, lanes)}]")
-        out.append(f"{ind}b{i} = Y[{_at(i, lanes)}]")
+            out.append(f"{ind}{names.new(_a(i, j))} = H[{_at(6 * j + i, lanes)}]")
+        out.append(f"{ind}{names.new(f'b{i}')} = Y[{_at(i, lanes)}]")
     for j in range(6):
         rows = range(j + 1, 6)
         if rows:
             # s_i: row i raises the running maximum; the pivot is the last row that did.
-            out.append(f"{ind}top = abs({_a(j, j)})")
+            top = names.new("top")
+            out.append(f"{ind}{top} = abs({names[_a(j, j)]})")
             for i in rows:
-                out.append(f"{ind}s{i} = abs({_a(i, j)}) > top")
-                out.append(f"{ind}top = abs({_a(i, j)}) if s{i} else top")
-            out.append(f"{ind}later = False")
+                entry, last = names[_a(i, j)], names["top"]
+                out.append(f"{ind}{names.new(f's{i}')} = abs({entry}) > {last}")
+                out.append(
+                    f"{ind}{names.new('top')} = select({names[f's{i}']}, abs({entry}), {last})"
+                )
+            out.append(f"{ind}{names.new('later')} = False")
             for i in reversed(rows):
-                out.append(f"{ind}s{i} = s{i} > later")
-                out.append(f"{ind}later = later | s{i}")
+                raised, later = names[f"s{i}"], names["later"]
+                out.append(f"{ind}{names.new(f's{i}')} = {raised} > {later}")
+                out.append(f"{ind}{names.new('later')} = {later} | {names[f's{i}']}")
             for i in rows:
                 pivot = [_a(j, c) for c in range(6)] + [f"b{j}"]
                 other = [_a(i, c) for c in range(6)] + [f"b{i}"]
+                chosen = names[f"s{i}"]
                 for x, y in zip(pivot, other, strict=True):
-                    out.append(f"{ind}{x}, {y} = ({y} if s{i} else {x}), ({x} if s{i} else {y})")
-        out.append(f"{ind}inv = 1.0 / {_a(j, j)}")
+                    old_x, old_y = names[x], names[y]
+                    out.append(f"{ind}{names.new(x)} = select({chosen}, {old_y}, {old_x})")
+                    out.append(f"{ind}{names.new(y)} = select({chosen}, {old_x}, {old_y})")
+        inv = names.new("inv")
+        out.append(f"{ind}{inv} = 1.0 / {names[_a(j, j)]}")
         for i in rows:
-            out.append(f"{ind}f = {_a(i, j)} * inv")
+            f = names.new("f")
+            out.append(f"{ind}{f} = {names[_a(i, j)]} * {inv}")
             for c in range(j + 1, 6):
-                out.append(f"{ind}{_a(i, c)} = {_a(i, c)} - f * {_a(j, c)}")
-            out.append(f"{ind}b{i} = b{i} - f * b{j}")
+                old = names[_a(i, c)]
+                out.append(f"{ind}{names.new(_a(i, c))} = {old} - {f} * {names[_a(j, c)]}")
+            old = names[f"b{i}"]
+            out.append(f"{ind}{names.new(f'b{i}')} = {old} - {f} * {names[f'b{j}']}")
     for i in range(5, -1, -1):
-        out.append(f"{ind}x{i} = b{i}")
+        out.append(f"{ind}{names.new(f'x{i}')} = {names[f'b{i}']}")
         for c in range(i + 1, 6):
-            out.append(f"{ind}x{i} = x{i} - {_a(i, c)} * x{c}")
-        out.append(f"{ind}x{i} = x{i} / {_a(i, i)}")
+            old = names[f"x{i}"]
+            out.append(f"{ind}{names.new(f'x{i}')} = {old} - {names[_a(i, c)]} * {names[f'x{c}']}")
+        old = names[f"x{i}"]
+        out.append(f"{ind}{names.new(f'x{i}')} = {old} / {names[_a(i, i)]}")
     for i in range(6):
-        out.append(f"{ind}X[{_at(i, lanes)}] = x{i}")
-    return "\n".join(out) + "\n"
+        out.append(f"{ind}X[{_at(i, lanes)}] = {names[f'x{i}']}")
+    return "\n".join(_live(out)) + "\n"
+
+
+def _live(lines: list[str]) -> list[str]:
+    """``lines`` without the assignments nothing reads (the last running maximum, the
+    exchanged multipliers of columns already eliminated, ...)."""
+    used: set[str] = set()
+    kept = []
+    for line in reversed(lines):
+        target, _, value = line.partition(" = ")
+        name = target.strip()
+        if value and re.fullmatch(r"\w+", name) and name not in used:
+            continue
+        used.update(re.findall(r"\b[a-z]+\d*_\d+\b", value or line))
+        kept.append(line)
+    return kept[::-1]
 
 
 def module_source(lanes: int = LANES) -> str:
