@@ -2,6 +2,7 @@
 do not edit.
 
 Arrays hold LANES pairs side by side: entry e of pair ``lane`` at ``e * LANES + lane``.
+Over 400 lines: the solve is straight code, one operation per line.
 """
 
 import numpy as np
