@@ -27,7 +27,7 @@ from app.views.file import FileView
 from app.views.pose import PoseView
 from app.views.shapes import boundary_surface, exaggeration
 from app.views.synthesis import MAX_LISTED, SynthesisView
-from app.views.workspace import MM3_PER_M3, WorkspaceView, YawRangeView
+from app.views.workspace import MM3_PER_M3, YAW_STEPS, WorkspaceView, YawRangeView
 from hybridpm import inverse_kinematics, reachability
 from hybridpm.analysis.accuracy import error_ellipsoid
 from hybridpm.analysis.limits import check_limits
@@ -654,8 +654,10 @@ def test_the_yaw_readout_is_the_cores_at_the_current_position(session):
         lambda: panel.yaw is not None and np.array_equal(panel.yaw[0], pose[:3]),
         what="the yaw range here",
     )
-    yr = yaw_range(DEFAULT, pose[:3])
+    yr = yaw_range(DEFAULT, pose[:3], steps=YAW_STEPS)
     assert panel.yaw[1] == yr and not yr.full
+    finest = yaw_range(DEFAULT, pose[:3])  # the core's default: machine precision
+    assert abs(yr.low - finest.low) < 1e-9 and abs(yr.high - finest.high) < 1e-9
     low, high = math.degrees(yr.low), math.degrees(yr.high)
     assert f"{low:.2f}° .. {high:.2f}° (span {high - low:.2f}°)" in panel.text.content
     # The ends are the limits of the yaw turn with roll = pitch = 0 at this position.
