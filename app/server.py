@@ -85,6 +85,7 @@ class HybridApp:
         self.uploads = viser_hooks.UploadGuard(
             MAX_BYTES, MAX_UPLOADS_PER_CLIENT, MAX_UPLOADS_TOTAL, self._upload_refused
         )
+        viser_hooks.quiet_closed_connections()
         with viser_hooks.serving(self.requests, self.uploads):
             self.server = viser.ViserServer(host=host, port=port, label="hybridpm", verbose=False)
         self.server.gui.set_panel_label("hybridpm")

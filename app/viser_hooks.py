@@ -20,6 +20,12 @@ This module, the one place that touches viser's internals, adds:
 - :func:`cast_assigned`, viser's cast of a value assigned to a handle's property, with the
   same results: viser's own builds its four array type hints anew on every assignment, most
   of the cost of an assignment, and a pose change makes dozens.
+- :func:`quiet_closed_connections`: viser's warning about an update queued on a closed
+  connection is silenced (from when a server starts): it is an
+  update of a tab's session that was on its way (a demonstration frame, a job's result)
+  when the tab closed, between viser dropping the connection and the app closing the
+  session (:meth:`app.server.HybridApp._disconnect`); nothing is lost, and a server's
+  console would otherwise print it whenever a moving tab is closed.
 
 Both are installed per server: :func:`serving` hands the guard to the next viser server
 that starts listening.
@@ -36,6 +42,7 @@ import hmac
 import http
 import re
 import threading
+import warnings
 import zipfile
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -332,6 +339,13 @@ _ws_server.serve = _guarded_serve
 _props.AssignablePropsBase._cast_value_recursive = cast_assigned
 _gui_api.GuiApi._handle_file_transfer_start = _guarded_start
 _gui_api.svg_from_icon = _gui_handles.svg_from_icon = svg_from_icon
+
+
+def quiet_closed_connections() -> None:
+    """Silence viser's warning about updates queued on a closed connection (see above)."""
+    warnings.filterwarnings(
+        "ignore", message=r"Queued a \w+ on a closed connection", category=UserWarning
+    )
 
 
 @contextlib.contextmanager

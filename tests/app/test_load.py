@@ -4,13 +4,14 @@ shows, to its own client only, while other sessions run their demonstrations."""
 from __future__ import annotations
 
 import threading
+import warnings
 
 import pytest
 from browser import wait_for
 from rawclient import AppClient
 
 from app.server import HybridApp
-from app.views.readouts import values_text
+from app.views.readouts import ReadoutsView, values_text
 from hybridpm import inverse_kinematics
 from hybridpm.model.units import pose_from_display
 
@@ -73,3 +74,21 @@ def test_every_change_shows_on_its_own_client_while_demonstrations_run(crowd):
         assert float(-300 + 97 * k + 7 * (CHANGES - 1)) in final
     rows = [c.value("Text", "Pistons") for c in users]
     assert len(set(rows)) == CLIENTS  # no readout leaked from one session to another
+
+
+def test_an_update_of_a_closed_tab_is_dropped_without_a_warning():
+    # A demonstration frame or a job's result can be on its way when the tab closes:
+    # viser has dropped the connection before the app closes the session.
+    app = HybridApp(port=0)
+    try:
+        client = AppClient(app.port)
+        assert client.wait(lambda c: c.value("Text", "Pistons"), 60)
+        (session,) = app.sessions.values()
+        readouts = session.view(ReadoutsView)
+        client.close()
+        wait_for(lambda: session.closed, what="the session to close")
+        with warnings.catch_warnings(record=True) as caught:  # the filters as they are
+            readouts.status.content = "an update on its way"
+        assert [str(w.message) for w in caught] == []
+    finally:
+        app.stop()
