@@ -20,7 +20,6 @@ imports viser.
 from __future__ import annotations
 
 import contextlib
-import math
 import threading
 from collections.abc import Callable
 
@@ -44,11 +43,21 @@ class Binder:
         The session's lock and its ``closed()`` test.
     scheduler : Scheduler
         Runs the settled applications of typed boxes.
+    send_value : callable, optional
+        ``send_value(handle)`` sends the value the handle holds to the browser again, even
+        unchanged, without setting it (:func:`app.viser_hooks.send_value`); needed for
+        ``on_change(confirm=True)``.
     """
 
-    def __init__(self, owner: Owner, scheduler: Scheduler):
+    def __init__(
+        self,
+        owner: Owner,
+        scheduler: Scheduler,
+        send_value: Callable[[object], None] | None = None,
+    ):
         self.owner = owner
         self._scheduler = scheduler
+        self._send_value = send_value
         self._quiet_owner: int | None = None
         self._settling: dict[int, Debouncer] = {}
 
@@ -103,6 +112,8 @@ class Binder:
         ``confirm`` sends the handle's value back after ``fn`` even when it is unchanged
         (see :meth:`resend`): for sliders that the app also moves.
         """
+        if confirm and self._send_value is None:
+            raise ValueError("confirm=True needs a binder made with send_value")
         if settle is None:
             if confirm:
                 handle.on_update(self.guarded(lambda: (fn(), self.resend(handle))))
@@ -134,17 +145,16 @@ class Binder:
         handle.on_update(poke)
 
     def resend(self, handle) -> None:
-        """Send the float value of ``handle`` to the browser again, even unchanged.
+        """Send the value of ``handle`` to the browser again, even unchanged.
 
         The browser shows the last value it received or set itself: a value the app wrote
         while the user's own changes were on their way can arrive after them, and viser
-        does not send a value the handle already holds (the user's last one).  Writing a
-        neighbouring double first makes it send; only the latest value of a handle is sent.
+        does not send a value the handle already holds (the user's last one).  The value is
+        sent, not set: a newer value from the browser can land in the handle at any moment
+        (viser stores it before its callback waits for the lock), and setting the handle
+        would overwrite it with an older one, losing the user's last change.
         """
-        value = float(handle.value)
-        with self.quietly():
-            handle.value = math.nextafter(value, math.inf)
-            handle.value = value
+        self._send_value(handle)
 
     def on_click(self, handle, fn: Callable[[], None]) -> None:
         """Run ``fn()`` when the button ``handle`` is pressed."""

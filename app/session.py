@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from hybridpm.model.design import Design
 
-from . import layout, viser_hooks  # noqa: F401  (viser_hooks: viser's icon cache)
+from . import layout, viser_hooks
 from .binding import Binder
 from .jobs import Scheduler
 from .shared import Shared
@@ -47,7 +47,7 @@ class Session:
         self._own = shared is None
         self.shared = Shared() if shared is None else shared
         self.state = SessionState(design, scheduler, seed=seed, batch=surface.batch)
-        self.binder = Binder(self.state.owner, scheduler)
+        self.binder = Binder(self.state.owner, scheduler, viser_hooks.send_value)
         self.state.subscribe("notice", lambda change: surface.notify(*change.detail))
         with self.state.changing():
             self.views = layout.build(

@@ -20,6 +20,8 @@ This module, the one place that touches viser's internals, adds:
 - :func:`cast_assigned`, viser's cast of a value assigned to a handle's property, with the
   same results: viser's own builds its four array type hints anew on every assignment, most
   of the cost of an assignment, and a pose change makes dozens.
+- :func:`send_value`: a GUI value sent to the browser again without being set (see
+  :meth:`app.binding.Binder.resend`).
 - :func:`quiet_closed_connections`: viser's warning about an update queued on a closed
   connection is silenced (from when a server starts): it is an
   update of a tab's session that was on its way (a demonstration frame, a job's result)
@@ -56,6 +58,7 @@ import viser._assignable_props_api as _props
 import viser._gui_api as _gui_api
 import viser._gui_handles as _gui_handles
 import viser._icons as _icons
+import viser._messages as _messages
 import websockets.asyncio.server as _ws_server
 from websockets.datastructures import Headers
 from websockets.http11 import Response
@@ -339,6 +342,15 @@ _ws_server.serve = _guarded_serve
 _props.AssignablePropsBase._cast_value_recursive = cast_assigned
 _gui_api.GuiApi._handle_file_transfer_start = _guarded_start
 _gui_api.svg_from_icon = _gui_handles.svg_from_icon = svg_from_icon
+
+
+def send_value(handle) -> None:
+    """Send the value a GUI input ``handle`` holds to its browser again, even unchanged,
+    without setting it (viser's setter sends only a changed value)."""
+    impl = handle._impl
+    impl.gui_api._websock_interface.queue_message(
+        _messages.GuiUpdateMessage(impl.uuid, {"value": impl.value})
+    )
 
 
 def quiet_closed_connections() -> None:

@@ -7,6 +7,7 @@ from __future__ import annotations
 import threading
 import time
 
+import pytest
 from browser import wait_for
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -41,11 +42,16 @@ class FakeHandle:
     on_click = on_upload = on_update
 
 
+def send_value(handle) -> None:
+    """What :func:`app.viser_hooks.send_value` does to a viser handle, for the fakes."""
+    handle.sent.append(handle._value)
+
+
 class Harness:
     def __init__(self, scheduler):
         self.closed = False
         self.lock = threading.RLock()
-        self.binder = Binder(Owner(self.lock, lambda: self.closed), scheduler)
+        self.binder = Binder(Owner(self.lock, lambda: self.closed), scheduler, send_value)
         self.handle = FakeHandle()
         self.calls: list[tuple[float, bool]] = []
         self.binder.on_change(self.handle, self._callback)
@@ -183,7 +189,8 @@ def test_a_typed_value_that_would_be_refused_waits_longer_before_it_is(monkeypat
 
 class SendingHandle(FakeHandle):
     """Also records what a viser handle would send to the browser: every changed value
-    set from Python (the user's own changes come from the browser and are not sent)."""
+    set from Python, and a value sent again (:func:`send_value`); the user's own changes
+    come from the browser and are not sent."""
 
     def __init__(self, value=0.0):
         super().__init__(value)
@@ -218,5 +225,43 @@ def test_a_confirmed_handle_gets_its_value_sent_back_even_when_unchanged():
         assert runs == [30.0]  # the re-sending is quiet: no second run
         assert slider.sent[-1] == 30.0 and slider.value == 30.0
         assert plain.sent == []
+    finally:
+        s.stop()
+
+
+def test_a_newer_value_from_the_browser_is_not_overwritten_by_the_confirmation():
+    # viser stores a browser's value before its callback waits for the lock: the
+    # confirmation of the previous change must send, not set, or the newer value is lost.
+    s = Scheduler()
+    try:
+        h = Harness(s)
+        slider = SendingHandle(10.0)
+        runs = []
+
+        def apply() -> None:
+            runs.append(slider.value)
+            if slider.value == 30.0:
+                slider._value = 40.0  # the user's next value lands meanwhile
+                pending.append(40.0)
+
+        pending: list[float] = []
+        h.binder.on_change(slider, apply, confirm=True)
+        slider.browser_sets(30.0)
+        assert slider.value == 40.0 and pending == [40.0]
+        slider.browser_sets(pending.pop())  # its callback, once the lock is free
+        assert runs == [30.0, 40.0] and slider.value == 40.0
+        # Each confirmation sent the value held, and never set the handle (a set, between
+        # reading the value and writing it, could overwrite a value landing meanwhile).
+        assert slider.sent == [40.0, 40.0]
+    finally:
+        s.stop()
+
+
+def test_confirming_needs_a_way_to_send():
+    s = Scheduler()
+    try:
+        binder = Binder(Owner(threading.RLock(), lambda: False), s)
+        with pytest.raises(ValueError, match="send_value"):
+            binder.on_change(SendingHandle(1.0), lambda: None, confirm=True)
     finally:
         s.stop()
