@@ -29,7 +29,7 @@ This module, the one place that touches viser's internals, adds:
   session (:meth:`app.server.HybridApp._disconnect`); nothing is lost, and a server's
   console would otherwise print it whenever a moving tab is closed.
 
-Both are installed per server: :func:`serving` hands the guard to the next viser server
+The two guards are installed per server: :func:`serving` hands them to the next viser server
 that starts listening.
 """
 

@@ -209,59 +209,47 @@ class SendingHandle(FakeHandle):
             fn(None)
 
 
-def test_a_confirmed_handle_gets_its_value_sent_back_even_when_unchanged():
-    s = Scheduler()
-    try:
-        h = Harness(s)
-        slider = SendingHandle(10.0)
-        runs = []
-        h.binder.on_change(slider, lambda: runs.append(slider.value), confirm=True)
-        plain = SendingHandle(10.0)
-        h.binder.on_change(plain, lambda: None)
-        # The app held 10 and wrote a motion frame of 12 the browser had not yet shown when
-        # the user's 30 arrived: the browser may show 12, so 30 must be sent again.
-        slider.browser_sets(30.0)
-        plain.browser_sets(30.0)
-        assert runs == [30.0]  # the re-sending is quiet: no second run
-        assert slider.sent[-1] == 30.0 and slider.value == 30.0
-        assert plain.sent == []
-    finally:
-        s.stop()
+def test_a_confirmed_handle_gets_its_value_sent_back_even_when_unchanged(scheduler):
+    h = Harness(scheduler)
+    slider = SendingHandle(10.0)
+    runs = []
+    h.binder.on_change(slider, lambda: runs.append(slider.value), confirm=True)
+    plain = SendingHandle(10.0)
+    h.binder.on_change(plain, lambda: None)
+    # The app held 10 and wrote a motion frame of 12 the browser had not yet shown when
+    # the user's 30 arrived: the browser may show 12, so 30 must be sent again.
+    slider.browser_sets(30.0)
+    plain.browser_sets(30.0)
+    assert runs == [30.0]  # the re-sending is quiet: no second run
+    assert slider.sent[-1] == 30.0 and slider.value == 30.0
+    assert plain.sent == []
 
 
-def test_a_newer_value_from_the_browser_is_not_overwritten_by_the_confirmation():
+def test_a_newer_value_from_the_browser_is_not_overwritten_by_the_confirmation(scheduler):
     # viser stores a browser's value before its callback waits for the lock: the
     # confirmation of the previous change must send, not set, or the newer value is lost.
-    s = Scheduler()
-    try:
-        h = Harness(s)
-        slider = SendingHandle(10.0)
-        runs = []
+    h = Harness(scheduler)
+    slider = SendingHandle(10.0)
+    runs: list[float] = []
+    pending: list[float] = []
 
-        def apply() -> None:
-            runs.append(slider.value)
-            if slider.value == 30.0:
-                slider._value = 40.0  # the user's next value lands meanwhile
-                pending.append(40.0)
+    def apply() -> None:
+        runs.append(slider.value)
+        if slider.value == 30.0:
+            slider._value = 40.0  # the user's next value lands meanwhile
+            pending.append(40.0)
 
-        pending: list[float] = []
-        h.binder.on_change(slider, apply, confirm=True)
-        slider.browser_sets(30.0)
-        assert slider.value == 40.0 and pending == [40.0]
-        slider.browser_sets(pending.pop())  # its callback, once the lock is free
-        assert runs == [30.0, 40.0] and slider.value == 40.0
-        # Each confirmation sent the value held, and never set the handle (a set, between
-        # reading the value and writing it, could overwrite a value landing meanwhile).
-        assert slider.sent == [40.0, 40.0]
-    finally:
-        s.stop()
+    h.binder.on_change(slider, apply, confirm=True)
+    slider.browser_sets(30.0)
+    assert slider.value == 40.0 and pending == [40.0]
+    slider.browser_sets(pending.pop())  # its callback, once the lock is free
+    assert runs == [30.0, 40.0] and slider.value == 40.0
+    # Each confirmation sent the value held, and never set the handle (a set, between
+    # reading the value and writing it, could overwrite a value landing meanwhile).
+    assert slider.sent == [40.0, 40.0]
 
 
-def test_confirming_needs_a_way_to_send():
-    s = Scheduler()
-    try:
-        binder = Binder(Owner(threading.RLock(), lambda: False), s)
-        with pytest.raises(ValueError, match="send_value"):
-            binder.on_change(SendingHandle(1.0), lambda: None, confirm=True)
-    finally:
-        s.stop()
+def test_confirming_needs_a_way_to_send(scheduler):
+    binder = Binder(Owner(threading.RLock(), lambda: False), scheduler)
+    with pytest.raises(ValueError, match="send_value"):
+        binder.on_change(SendingHandle(1.0), lambda: None, confirm=True)
