@@ -17,6 +17,7 @@ from hybridpm.kinematics.jacobian import (
     nearest_singularity,
     singularity_codes,
 )
+from hybridpm.kinematics.tracking import KnownPose
 from hybridpm.model.design import Design
 
 #: Inverse condition number below which a pose counts as near a singularity (warning).
@@ -64,25 +65,37 @@ class PoseState:
     near: str
 
     @classmethod
-    def of(cls, design: Design, pose, actuators=None) -> PoseState:
+    def of(cls, design: Design, pose, actuators=None, known: KnownPose | None = None):
         """The state of ``pose`` (6,); ``actuators`` when known (e.g. from the forward
-        kinematics of an actuator move), else its inverse kinematics."""
+        kinematics of an actuator move), else its inverse kinematics; ``known`` (of
+        ``pose``, an actuator step's) gives the actuators, the Jacobians and the limits."""
         pose = _frozen(pose)
+        if known is not None:
+            actuators = known.actuators
         q = inverse_kinematics(design, pose) if actuators is None else actuators
         q = _frozen(q)
         length = design.characteristic_length
         with np.errstate(invalid="ignore", divide="ignore"):
-            jx, jq = constraint_jacobians(design, pose, q)
+            if known is None:
+                jx, jq = constraint_jacobians(design, pose, q)
+            else:
+                jx, jq = known.jx, known.jq
             inverse_condition = float(conditioning_from(jx, jq, length)[0])
         code = singularity_codes(jx[None], jq[None, :3], length, SINGULARITY_TOL)[0]
         kind = SINGULARITY_CLASSES[code]
         near = kind if kind != "none" else ""
         if not near and inverse_condition < NEAR:
             near = nearest_singularity(jx, jq[:3], length)
+        reach = known.reach if known is not None and known.reach is not None else None
         return cls(
-            design, pose, q, reachability(design, pose), _frozen(jx), _frozen(jq),
+            design, pose, q, reach or reachability(design, pose), _frozen(jx), _frozen(jq),
             inverse_condition, kind, near,
         )  # fmt: skip
+
+    @property
+    def known(self) -> KnownPose:
+        """The pose with its actuators, Jacobians and limits, for a live step from it."""
+        return KnownPose(self.pose, self.actuators, self.jx, self.jq, self.reach)
 
     @property
     def reachable(self) -> bool:

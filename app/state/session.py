@@ -236,15 +236,15 @@ class SessionState:
             self.notify(title, text, "red")
 
     # ------------------------------------------------------------ pose
-    def set_pose(self, pose, *, actuators=None, source: str = "user") -> None:
+    def set_pose(self, pose, *, actuators=None, known=None, source: str = "user") -> None:
         """Move the platform to ``pose`` (design unit and radians).
 
-        ``actuators`` are the actuator values of the pose when the caller knows them (an
-        actuator move); ``source`` names the mover ("user", "demo", "replay", "simulation",
+        ``actuators`` are the actuator values of the pose when the caller knows them, and
+        ``known`` what an actuator step knows of it (its ``KnownPose``); ``source`` names the mover ("user", "demo", "replay", "simulation",
         "actuators", "sweep", "reset", "design", "task").  A user's pose must be finite and within
         :func:`~app.state.pose.pose_ranges`, else ValueError and nothing changes.
         """
-        self._move(self._checked(pose, source), actuators, source)
+        self._move(self._checked(pose, source), actuators, source, known)
 
     def set_command(self, command, *, source: str = "user") -> None:
         """Move the platform to the pose that ``command`` (6,) gives in the tool frame (see
@@ -270,7 +270,7 @@ class SessionState:
                 raise ValueError(f"{names[k]} must lie within {shown[k, 0]:g} .. {shown[k, 1]:g}")
         return pose
 
-    def _move(self, pose: np.ndarray, actuators, source: str) -> None:
+    def _move(self, pose: np.ndarray, actuators, source: str, known=None) -> None:
         with self.changing():
             if source in _STOPS_DEMO and self.demo_player.running:
                 self.stop_demo(_STOPS_DEMO[source])
@@ -279,7 +279,7 @@ class SessionState:
             if source != "task" and self.task_player.running:
                 self.stop_task("the pose was changed")
             self.simulation.pose_changed(source)
-            self.pose_state = PoseState.of(self.design, pose, actuators)
+            self.pose_state = PoseState.of(self.design, pose, actuators, known)
             if self.sampling:
                 self._record()
             self._emit("pose", source)

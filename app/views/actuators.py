@@ -131,13 +131,20 @@ class ActuatorsView(View):
         if not math.isfinite(value):
             self._refuse(k, value, "the value must be a finite number", "invalid")
             return False
-        current = state.actuators.copy()
+        start = state.pose_state
+        current = start.actuators.copy()
         target = current.copy()
         target[k] = actuator_from_display(k, value)
-        # Out of limits already: let the actuators bring the platform back in.
-        within = state.pose_state.reachable
         try:
-            step = live_step(state.design, state.pose, target, actuators=current, limits=within)
+            # Out of limits already: let the actuators bring the platform back in.
+            step = live_step(
+                state.design,
+                start.pose,
+                target,
+                actuators=current,
+                known=start.known,
+                limits=start.reachable,
+            )
         except ValueError as exc:
             self._refuse(k, value, str(exc), "invalid")
             return False
@@ -146,7 +153,7 @@ class ActuatorsView(View):
             return False
         self.last_refusal = ""
         self.step_status.content = ""
-        state.set_pose(step.pose, actuators=step.actuators, source="actuators")
+        state.set_pose(step.pose, known=step.known, source="actuators")
         return True
 
     @staticmethod

@@ -29,11 +29,11 @@ from ..model.design import Design
 from ..model.legs import ACTUATOR_NAMES
 from ..model.pose import as_batch, pose_distance, wrap_angle
 from .forward import _validate_actuators, forward_kinematics
-from .inverse import inverse_kinematics, reachability
+from .inverse import Reachability, inverse_kinematics, reachability
 from .jacobian import (
     SINGULARITY_CLASSES,
     SINGULARITY_TOL,
-    conditioning,
+    conditioning_from,
     constraint_jacobians,
     pose_rate_from_twist,
     singularity,
@@ -117,6 +117,28 @@ class TrackResult:
         return self.event == "none"
 
 
+@dataclass(frozen=True, eq=False)
+class KnownPose:
+    """A pose with what is known of it, handed from one live step to the next so that
+    nothing is computed twice.
+
+    Attributes
+    ----------
+    pose, actuators : arrays (6,)
+        The pose and its actuator values.
+    jx, jq : arrays (6, 6) and (6,)
+        The constraint Jacobians there (:func:`hybridpm.constraint_jacobians`).
+    reach : Reachability or None
+        Its limits (:func:`hybridpm.reachability`), None where they were not checked.
+    """
+
+    pose: np.ndarray
+    actuators: np.ndarray
+    jx: np.ndarray
+    jq: np.ndarray
+    reach: Reachability | None
+
+
 @dataclass(frozen=True)
 class LiveStep:
     """Outcome of one live actuator step (see :func:`live_step`).
@@ -139,6 +161,8 @@ class LiveStep:
         Inverse condition number at ``pose`` (NaN if the start itself was rejected).
     reached_pose, reached_actuators : array (6,)
         The farthest good point on the way to the target (the target when ``ok``).
+    known : KnownPose
+        ``pose`` with its actuators, Jacobians and limits (for the next step).
     """
 
     ok: bool
@@ -150,17 +174,20 @@ class LiveStep:
     conditioning: float
     reached_pose: np.ndarray
     reached_actuators: np.ndarray
+    known: KnownPose
 
 
 @dataclass(frozen=True)
 class _State:
-    """A good point of the path: pose, actuators and the constraint Jacobians there."""
+    """A good point of the path: pose, actuators, the constraint Jacobians there and its
+    limits (None where not checked)."""
 
     pose: np.ndarray
     actuators: np.ndarray
     jx: np.ndarray
     jq: np.ndarray
     det_sign: float
+    reach: Reachability | None = None
 
 
 @dataclass(frozen=True)
@@ -216,7 +243,7 @@ def track_forward_kinematics(
     _check_tolerance("margin", margin, SINGULARITY_TOL, 1.0, upper_open=True)
     _check_tolerance("locate_tol", locate_tol, 0.0, 0.5, lower_open=True)
     start = _validate_start(design, path[0], start_pose)
-    return _Tracker(design, margin, limits, locate_tol).run(path, start)
+    return _Tracker(design, margin, limits, locate_tol).run(path, start)[0]
 
 
 def live_step(
@@ -225,6 +252,7 @@ def live_step(
     target,
     *,
     actuators=None,
+    known: KnownPose | None = None,
     margin: float = SINGULARITY_MARGIN,
     limits: bool = True,
     locate_tol: float = LIVE_LOCATE_TOL,
@@ -240,6 +268,10 @@ def live_step(
         The new actuator values (motors in radians, pistons in length).
     actuators : array (6,), optional
         The current actuator values; by default the inverse kinematics of ``pose``.
+    known : KnownPose, optional
+        What the caller knows of ``pose`` (e.g. ``known`` of the step before): its
+        Jacobians and limits are then not computed again.  Its pose and actuators must be
+        ``pose`` and ``actuators``.
     margin, limits, locate_tol
         As in :func:`track_forward_kinematics`; an event is located only roughly by
         default, since the platform stays at the start pose anyway.
@@ -252,14 +284,17 @@ def live_step(
     current = inverse_kinematics(design, pose) if actuators is None else actuators
     current = _single(current, "actuators")
     target = _single(target, "target")
-    res = track_forward_kinematics(
-        design,
-        np.stack([current, target]),
-        pose,
-        margin=margin,
-        limits=limits,
-        locate_tol=locate_tol,
-    )
+    if known is not None and not (
+        np.array_equal(known.pose, pose) and np.array_equal(known.actuators, current)
+    ):
+        raise ValueError("known must be of the start pose and its actuators")
+    path = _validate_path(design, np.stack([current, target]))
+    _check_tolerance("margin", margin, SINGULARITY_TOL, 1.0, upper_open=True)
+    _check_tolerance("locate_tol", locate_tol, 0.0, 0.5, lower_open=True)
+    start = _validate_start(design, path[0], pose)
+    if not np.array_equal(start, pose):
+        known = None  # the start was polished: what is known is of another pose
+    res, states = _Tracker(design, margin, limits, locate_tol).run(path, start, known)
     ok = res.reached
     shown = 1 if ok else 0
     return LiveStep(
@@ -272,7 +307,17 @@ def live_step(
         conditioning=float(res.conditioning[shown]),
         reached_pose=res.last_pose,
         reached_actuators=res.last_actuators,
+        known=_known(design, states[shown] if len(states) > shown else None, start, current),
     )
+
+
+def _known(design: Design, state: _State | None, pose, actuators) -> KnownPose:
+    """The shown pose with what the tracker knows of it; only a start rejected at once
+    has its Jacobians computed here."""
+    if state is not None:
+        return KnownPose(state.pose, state.actuators, state.jx, state.jq, state.reach)
+    jx, jq = constraint_jacobians(design, pose, actuators)
+    return KnownPose(pose, actuators, jx, jq, None)
 
 
 class _Tracker:
@@ -285,15 +330,17 @@ class _Tracker:
         self.tol = locate_tol
         self.length = design.characteristic_length
 
-    def run(self, path: np.ndarray, start: np.ndarray) -> TrackResult:
+    def run(self, path: np.ndarray, start: np.ndarray, known: KnownPose | None = None):
+        """The tracked path (TrackResult) and the states of the samples reached (list)."""
         m = path.shape[0]
         poses = np.full((m, 6), np.nan)
-        state, failure = self._assess(start, path[0], None)
+        state, failure = self._assess(start, path[0], None, known)
         if failure is not None:
             return self._result(
-                poses, 0, 0.0, _State(start, path[0], np.eye(6), np.ones(6), 0.0), failure, 0
+                poses, 0, 0.0, _State(start, path[0], np.eye(6), np.ones(6), 0.0), failure, [], 0
             )
         poses[0] = start
+        states = [state]
         steps = 0
         h = 1.0
         for i in range(m - 1):
@@ -322,15 +369,16 @@ class _Tracker:
                     continue
                 if confirm:
                     event = failure if failure.bracket else bad[1]
-                    return self._result(poses, i + 1, i + f, state, event, steps)
+                    return self._result(poses, i + 1, i + f, state, event, states, steps)
                 if failure.bracket:
                     bad = (target, failure)
                 elif target - f <= self.tol:
-                    return self._result(poses, i + 1, i + f, state, failure, steps)
+                    return self._result(poses, i + 1, i + f, state, failure, states, steps)
                 else:
                     h = 0.5 * (target - f)
             poses[i + 1] = state.pose
-        return self._result(poses, None, np.nan, state, None, steps)
+            states.append(state)
+        return self._result(poses, None, np.nan, state, None, states, steps)
 
     def _rate(self, state: _State, delta: np.ndarray) -> tuple[np.ndarray, float]:
         """Pose rate per unit fraction of a segment changing the actuators by ``delta``,
@@ -359,17 +407,21 @@ class _Tracker:
         if status != "converged":
             return None, _stuck(f"the corrector ends {status}")
         pose = res.pose
-        moved = pose_distance(predicted, state.pose, self.length)
-        if (
-            pose_distance(pose, predicted, self.length)
-            > JUMP_RATIO * moved + _JUMP_FLOOR * self.length
-        ):
+        # How far the prediction moved, and how far the corrector moved it.
+        moved, corrected = pose_distance(
+            np.stack([predicted, pose]), np.stack([state.pose, predicted]), self.length
+        )
+        if corrected > JUMP_RATIO * moved + _JUMP_FLOOR * self.length:
             return None, _stuck("the corrector jumps away from the prediction")
         return self._assess(pose, q, state)
 
-    def _assess(self, pose: np.ndarray, q: np.ndarray, previous: _State | None):
-        """Check a solved pose against the previous state, the margin and the limits."""
-        jx, jq = constraint_jacobians(self.design, pose, q)
+    def _assess(self, pose, q, previous: _State | None, known: KnownPose | None = None):
+        """Check a solved pose against the previous state, the margin and the limits;
+        ``known``: its Jacobians and limits when the caller has them."""
+        if known is None:
+            jx, jq = constraint_jacobians(self.design, pose, q)
+        else:
+            jx, jq = known.jx, known.jq
         det_sign = float(np.sign(np.linalg.det(jx)))
         if previous is not None and det_sign != previous.det_sign:
             return None, _crossed("first kind", "det J_x changes sign")
@@ -381,12 +433,13 @@ class _Tracker:
         cls = SINGULARITY_CLASSES[code]
         if cls != "none":
             return None, _met(cls, f"closer than the margin {self.margin:g}")
+        reach = None if known is None else known.reach
         if self.limits:
-            reach = reachability(self.design, pose)
+            reach = reachability(self.design, pose) if reach is None else reach
             if not reach.ok[0]:
                 reasons = "; ".join(reach.reasons(0))
                 return None, _Failure("limits", "leaves the limits", reasons, True)
-        return _State(pose, q, jx, jq, det_sign), None
+        return _State(pose, q, jx, jq, det_sign, reach), None
 
     def _nearest_class(self, pose: np.ndarray) -> str:
         """Class of the singularity nearest to a pose: the first shown as the tolerance grows."""
@@ -396,18 +449,19 @@ class _Tracker:
                 break
         return cls
 
-    def _result(self, poses, index, position, state, failure, steps) -> TrackResult:
+    def _result(self, poses, index, position, state, failure, states, steps):
         ok = np.zeros(poses.shape[0], dtype=bool)
         reached = poses.shape[0] if index is None else index
         ok[:reached] = True
         reason = "" if failure is None else f"{failure.text}: {failure.detail}"
-        if failure is not None and failure.event == "no convergence":
-            # Near a fold of the first kind Newton fails before the margin is met.
-            inv_cond = float(conditioning(self.design, state.pose)[0])
-            reason += f" (inverse condition number {inv_cond:.2g} at the last good pose)"
         cond = np.full(poses.shape[0], np.nan)
         if reached:
-            cond[:reached] = conditioning(self.design, poses[:reached])[0]
+            jx, jq = np.stack([s.jx for s in states]), np.stack([s.jq for s in states])
+            cond[:reached] = conditioning_from(jx, jq, self.length)[0]
+        if failure is not None and failure.event == "no convergence":
+            # Near a fold of the first kind Newton fails before the margin is met.
+            inv_cond = float(conditioning_from(state.jx, state.jq, self.length)[0])
+            reason += f" (inverse condition number {inv_cond:.2g} at the last good pose)"
         return TrackResult(
             poses=poses,
             ok=ok,
@@ -420,7 +474,7 @@ class _Tracker:
             last_pose=state.pose.copy(),
             last_actuators=state.actuators.copy(),
             steps=steps,
-        )
+        ), states
 
 
 def _place(index: int, position: float) -> str:

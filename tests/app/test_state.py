@@ -19,6 +19,7 @@ from app.state.session import SessionState
 from hybridpm import Design, conditioning, inverse_kinematics, reachability, singularity
 from hybridpm.io.ikd import format_ikd, parse_ikd, sample_rows
 from hybridpm.kinematics.motion import safe_poses
+from hybridpm.kinematics.tracking import live_step
 from hybridpm.model.units import pose_to_display
 
 
@@ -75,6 +76,28 @@ def test_an_actuator_move_hands_its_actuators_in_instead_of_recomputing(state, m
     assert calls == [] and np.array_equal(state.actuators, given)
     state.set_pose(pose)
     assert len(calls) == 1
+
+
+def test_an_actuator_step_hands_its_jacobians_and_limits_in(state, monkeypatch):
+    calls = []
+    for name in ("inverse_kinematics", "constraint_jacobians", "reachability"):
+        original = getattr(pose_module, name)
+        monkeypatch.setattr(
+            pose_module, name, lambda *a, _f=original, _n=name: calls.append(_n) or _f(*a)
+        )
+    start = state.pose_state
+    target = start.actuators + [0, 0, 0, 10.0, 0, 0]
+    step = live_step(DEFAULT, start.pose, target, actuators=start.actuators, known=start.known)
+    state.set_pose(step.pose, known=step.known, source="actuators")
+    assert calls == []
+    ps, fresh = state.pose_state, PoseState.of(DEFAULT, step.pose, target)
+    assert calls == ["constraint_jacobians", "reachability"]  # what the step spared
+    np.testing.assert_array_equal(ps.actuators, target)
+    np.testing.assert_allclose(ps.jx, fresh.jx, rtol=1e-12, atol=1e-9)
+    np.testing.assert_allclose(ps.jq, fresh.jq, rtol=1e-12)
+    assert ps.inverse_condition == pytest.approx(fresh.inverse_condition, rel=1e-12)
+    assert (ps.kind, ps.near, ps.reachable) == (fresh.kind, fresh.near, fresh.reachable)
+    assert ps.known.reach is step.known.reach
 
 
 def test_the_forward_jacobian_is_computed_once_and_maps_actuator_rates_to_twists(state):

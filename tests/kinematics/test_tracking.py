@@ -18,6 +18,7 @@ from hybridpm import (
     leg_joints,
     reachability,
 )
+from hybridpm.kinematics import tracking
 from hybridpm.kinematics.jacobian import SINGULARITY_TOL
 from hybridpm.kinematics.sweep import THESIS_SWEEPS, sweep
 from hybridpm.kinematics.tracking import live_step, track_forward_kinematics
@@ -381,6 +382,49 @@ def test_live_steps_reach_slider_targets():
         assert step.conditioning == pytest.approx(float(conditioning(DEFAULT, step.pose)[0]))
         again = live_step(DEFAULT, pose, target)  # current actuators from the pose
         np.testing.assert_allclose(again.pose, step.pose, atol=1e-9)
+
+
+def test_a_live_step_from_what_the_step_before_knows_is_the_same_without_its_start_work(
+    monkeypatch,
+):
+    counted = {"constraint_jacobians": 0, "reachability": 0}
+    for name in counted:
+        original = getattr(tracking, name)
+
+        def count(*args, _name=name, _original=original):
+            counted[_name] += 1
+            return _original(*args)
+
+        monkeypatch.setattr(tracking, name, count)
+    rng = np.random.default_rng(8)
+    pose = DEFAULT.reset_pose.copy()
+    step = live_step(DEFAULT, pose, inverse_kinematics(DEFAULT, pose))
+    for _ in range(12):
+        target = step.actuators.copy()
+        k = rng.integers(6)
+        target[k] += np.radians(rng.uniform(-1, 1)) if k < 3 else rng.uniform(-10, 10)
+        before = dict(counted)
+        fresh = live_step(DEFAULT, step.pose, target, actuators=step.actuators)
+        used = {name: counted[name] - before[name] for name in counted}
+        before = dict(counted)
+        chained = live_step(DEFAULT, step.pose, target, actuators=step.actuators, known=step.known)
+        # The start's Jacobians and limits come from the step before; the rest is the same.
+        assert {name: counted[name] - before[name] for name in counted} == {
+            name: n - 1 for name, n in used.items()
+        }
+        assert fresh.ok and chained.ok
+        np.testing.assert_array_equal(chained.pose, fresh.pose)
+        assert chained.conditioning == fresh.conditioning
+        known = chained.known
+        np.testing.assert_array_equal(known.pose, chained.pose)
+        np.testing.assert_array_equal(known.actuators, target)
+        jx, jq = constraint_jacobians(DEFAULT, chained.pose, target)
+        np.testing.assert_array_equal(known.jx, jx)
+        np.testing.assert_array_equal(known.jq, jq)
+        assert known.reach.ok[0] and bool(reachability(DEFAULT, chained.pose).ok[0])
+        step = chained
+    with pytest.raises(ValueError, match="known must be of the start pose"):
+        live_step(DEFAULT, DEFAULT.reset_pose, step.actuators, known=step.known)
 
 
 def test_a_live_step_beyond_the_limits_leaves_the_platform_where_it_was():
