@@ -49,6 +49,9 @@ TASK = {
     "objectives": ["footprint", "peak_torque", "peak_force"],
 }
 DESIGNS = 256
+#: Passes over the designs of which the shortest counts: the other work sharing the two
+#: cores only ever slows a pass down, by 30% and more in the passes it hits.
+PASSES = 10
 #: The first evaluation of a fresh process, timed (printed in seconds).
 _FIRST_CALL = f"""
 import sys, time
@@ -164,8 +167,8 @@ def main() -> None:
         )
     task, prepared, X, blocks = _blocks()
     cpu = time.process_time()
-    seconds = best_of(lambda: [evaluate_block(b, prepared) for b in blocks], repeat=3)
-    cpu = (time.process_time() - cpu) / 3
+    seconds = best_of(lambda: [evaluate_block(b, prepared) for b in blocks], repeat=PASSES)
+    cpu = (time.process_time() - cpu) / PASSES
     serial = DESIGNS / seconds
     loop = best_of(lambda: [DesignCheck(task.design(x), task).violations() for x in X[:8]], 1)
     baseline = 8 / loop
@@ -185,7 +188,7 @@ def main() -> None:
     for workers in (1, 2):
         with Engine(workers=workers) as engine:
             engine.map(evaluate_block, blocks[:2], prepared)  # start the workers' imports
-            t = best_of(lambda e=engine: e.map(evaluate_block, blocks, prepared), repeat=3)
+            t = best_of(lambda e=engine: e.map(evaluate_block, blocks, prepared), PASSES)
             rates[workers] = DESIGNS / t
         kind = "serial" if workers == 1 else "local cluster"
         verdict = "meets" if rates[workers] >= TARGET_RATE else "MISSES"
