@@ -16,6 +16,11 @@ from ..model.pose import euler_from_matrix, rotation_matrix
 from .inputs import count_arg, position_arg
 from .reachable import reachable_mask
 
+#: Sections a bracket is cut into per round of :func:`_narrow`: one check of 7 values per
+#: bracket narrows it 8 times, where bisection needs three checks of one value each, and a
+#: check of a few poses costs little more than one of a single pose.
+SECTIONS = 8
+
 
 class YawRange(NamedTuple):
     """Yaw interval (radians) reachable without a gap from yaw 0; NaN when yaw 0 is not.
@@ -46,7 +51,8 @@ def yaw_range(
     """The yaw range through yaw 0 at a position, with roll and pitch fixed.
 
     Yaw is scanned at ``samples`` equal steps over a full turn; both ends of the run of
-    reachable samples through 0 are then bisected ``steps`` times.  ``position`` defaults
+    reachable samples through 0 are then narrowed to 2^-``steps`` of a step
+    (:func:`_narrow`).  ``position`` defaults
     to the reset position (0, 0, stroke).  The ends are unwrapped angles: ``high`` may
     exceed pi when the range passes the half turn.
     """
@@ -70,12 +76,29 @@ def yaw_range(
     step = 2.0 * np.pi / m
     p_in = np.array([(up - 1) * step, -down * step])
     p_out = np.array([up * step, -(down + 1) * step])
-    for _ in range(count_arg("steps", steps, 0)):
-        mid = 0.5 * (p_in + p_out)
-        good = check(mid)
-        p_in = np.where(good, mid, p_in)
-        p_out = np.where(good, p_out, mid)
+    p_in = _narrow(lambda _, yaw: check(yaw), p_in, p_out, count_arg("steps", steps, 0))
     return YawRange(float(p_in[1]), float(p_in[0]), False)
+
+
+def _narrow(check, p_in: np.ndarray, p_out: np.ndarray, steps: int) -> np.ndarray:
+    """The reachable ends (K,) of brackets from reachable ``p_in`` to unreachable
+    ``p_out`` (K,), narrowed to 2^-``steps`` of their widths by rounds of
+    :data:`SECTIONS` sections: each round checks the values inside every bracket in one
+    batch, ``check(bracket indices, values)`` (both (M,)) giving (M,) bool, and keeps the
+    section of the first failure from ``p_in``."""
+    inner = np.arange(1, SECTIONS) / SECTIONS
+    rows = np.arange(p_in.size)[:, None]
+    for _ in range(math.ceil(steps / math.log2(SECTIONS))):
+        values = p_in[:, None] + inner * (p_out - p_in)[:, None]
+        good = check(np.repeat(rows[:, 0], inner.size), values.ravel()).reshape(values.shape)
+        first = np.where(good.all(axis=1), inner.size, np.argmin(good, axis=1))[:, None]
+        last_good = np.take_along_axis(values, np.maximum(first - 1, 0), axis=1)[:, 0]
+        first_bad = np.take_along_axis(values, np.minimum(first, inner.size - 1), axis=1)[:, 0]
+        p_in, p_out = (
+            np.where(first[:, 0] > 0, last_good, p_in),
+            np.where(first[:, 0] < inner.size, first_bad, p_out),
+        )
+    return p_in
 
 
 def tilt_poses(position, azimuth, tilt, yaw: float = 0.0) -> np.ndarray:
@@ -110,7 +133,7 @@ def tilt_limits(
     """The largest tilt reachable without a gap towards each of ``directions`` azimuths.
 
     Tilts (see :func:`tilt_poses`) are scanned from 0 to pi in ``samples`` steps, then the
-    first failure is bisected ``steps`` times.  Returns azimuths (K,) and largest tilts
+    first failure is narrowed to 2^-``steps`` of a step (:func:`_narrow`).  Returns azimuths (K,) and largest tilts
     (K,), radians; NaN where the untilted pose is unreachable.
     """
     pos = position_arg(design, position)
@@ -128,11 +151,10 @@ def tilt_limits(
     p_in = np.where(first_bad > 0, tilts[np.maximum(first_bad - 1, 0)], np.nan)
     p_out = np.where(first_bad <= m, tilts[np.minimum(first_bad, m)], np.nan)
     todo = np.isfinite(p_in) & np.isfinite(p_out)
-    for _ in range(count_arg("steps", steps, 0)):
-        mid = 0.5 * (p_in[todo] + p_out[todo])
-        good = check(azimuth[todo], mid)
-        p_in[todo] = np.where(good, mid, p_in[todo])
-        p_out[todo] = np.where(good, p_out[todo], mid)
+    steps = count_arg("steps", steps, 0)
+    if todo.any():
+        around = azimuth[todo]
+        p_in[todo] = _narrow(lambda k, tl: check(around[k], tl), p_in[todo], p_out[todo], steps)
     return azimuth, p_in
 
 
