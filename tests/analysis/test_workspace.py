@@ -11,6 +11,7 @@ from hypothesis import strategies as st
 from support import DEFAULT, IMIDAS, random_poses
 
 from hybridpm import Design, forward_kinematics, inverse_kinematics
+from hybridpm.analysis import orientation
 from hybridpm.analysis.accuracy import (
     dexterity,
     error_ellipsoid,
@@ -165,6 +166,33 @@ def test_bad_workspace_input_is_refused(kwargs, match):
 
 
 # -- yaw and tilt -----------------------------------------------------------------------
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    st.lists(st.floats(-10, 10), min_size=1, max_size=5),
+    st.lists(st.floats(0.01, 5), min_size=5, max_size=5),
+    st.lists(st.floats(0.0, 1.0, exclude_max=True), min_size=5, max_size=5),
+    st.integers(0, 40),
+)
+def test_narrowing_closes_in_on_each_brackets_threshold_to_the_asked_precision(
+    starts, widths, cuts, steps
+):
+    p_in = np.array(starts)
+    width = np.array(widths[: p_in.size])
+    edge = p_in + np.array(cuts[: p_in.size]) * width  # fails from here on
+    end = orientation._narrow(lambda k, v: v < edge[k], p_in, p_in + width, steps)
+    assert np.all((p_in <= end) & ((end < edge) | (end == p_in)))
+    assert np.all(edge - end <= width * 2.0**-steps * (1 + 1e-9))
+
+
+def test_narrowing_keeps_the_first_failure_from_the_reachable_end():
+    # Reachable below 0.3 and again in (0.4, 0.9), where a bisection would look first: the
+    # end found is the first one.
+    end = orientation._narrow(
+        lambda k, v: (v < 0.3) | ((v > 0.4) & (v < 0.9)), np.array([0.0]), np.array([1.0]), 30
+    )
+    assert end[0] == pytest.approx(0.3, abs=1e-9) and end[0] < 0.3
 
 
 def test_yaw_range_of_the_default_design_is_set_by_the_pistons():
