@@ -26,6 +26,7 @@ already fill the cores.
 from __future__ import annotations
 
 import logging
+import math
 import os
 import queue
 from collections.abc import Callable, Sequence
@@ -104,7 +105,14 @@ class Engine:
 
         if scheduler is None:
             # The workers' stack sampler (every 10 ms) costs the batches several percent.
-            with dask.config.set({"distributed.worker.profile.enabled": False}):
+            # By default the scheduler hands a worker its next batch only when it reports
+            # one done, a round trip of about 10 ms between batches of 10-20 ms; with no
+            # cap every batch is queued on a worker at once.
+            settings = {
+                "distributed.worker.profile.enabled": False,
+                "distributed.scheduler.worker-saturation": math.inf,
+            }
+            with dask.config.set(settings):
                 self._cluster = LocalCluster(
                     n_workers=count,
                     threads_per_worker=1,

@@ -117,6 +117,27 @@ def test_shared_arguments_are_sent_once_and_never_stale(local):
         assert list(local.map(np.add, [0.0], np.full(2, float(k)))[0]) == [k, k]
 
 
+def _scheduled(dask_scheduler) -> tuple[int, int]:
+    """Tasks waiting on the scheduler, and tasks handed to workers."""
+    handed = sum(len(ws.processing) for ws in dask_scheduler.workers.values())
+    return len(dask_scheduler.queued), handed
+
+
+def test_a_local_cluster_hands_every_batch_to_a_worker_at_once(local):
+    # Handed one at a time, a worker would wait a round trip for each next batch.
+    running = threading.Thread(target=local.map, args=(time.sleep, [0.4] * 6))
+    running.start()
+    try:
+        seen = []
+        deadline = time.monotonic() + 10
+        while time.monotonic() < deadline and (not seen or seen[-1][1] < 6):
+            seen.append(local._client.run_on_scheduler(_scheduled))
+            time.sleep(0.02)
+        assert seen[-1] == (0, 6)
+    finally:
+        running.join()
+
+
 def test_engine_arguments_are_checked():
     with pytest.raises(ValueError, match="either scheduler or workers"):
         Engine(workers=2, scheduler="tcp://127.0.0.1:1")
