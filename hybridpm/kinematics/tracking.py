@@ -239,11 +239,16 @@ def track_forward_kinematics(
     ValueError
         On a malformed path or start pose, or a start pose that does not match the path.
     """
+    path, start = _checked(design, actuator_path, start_pose, margin, locate_tol)
+    return _Tracker(design, margin, limits, locate_tol).run(path, start)[0]
+
+
+def _checked(design: Design, actuator_path, start_pose, margin, locate_tol):
+    """The validated path (M, 6) and start pose (6,), polished onto the path's start."""
     path = _validate_path(design, actuator_path)
     _check_tolerance("margin", margin, SINGULARITY_TOL, 1.0, upper_open=True)
     _check_tolerance("locate_tol", locate_tol, 0.0, 0.5, lower_open=True)
-    start = _validate_start(design, path[0], start_pose)
-    return _Tracker(design, margin, limits, locate_tol).run(path, start)[0]
+    return path, _validate_start(design, path[0], start_pose)
 
 
 def live_step(
@@ -288,10 +293,7 @@ def live_step(
         np.array_equal(known.pose, pose) and np.array_equal(known.actuators, current)
     ):
         raise ValueError("known must be of the start pose and its actuators")
-    path = _validate_path(design, np.stack([current, target]))
-    _check_tolerance("margin", margin, SINGULARITY_TOL, 1.0, upper_open=True)
-    _check_tolerance("locate_tol", locate_tol, 0.0, 0.5, lower_open=True)
-    start = _validate_start(design, path[0], pose)
+    path, start = _checked(design, np.stack([current, target]), pose, margin, locate_tol)
     if not np.array_equal(start, pose):
         known = None  # the start was polished: what is known is of another pose
     res, states = _Tracker(design, margin, limits, locate_tol).run(path, start, known)
