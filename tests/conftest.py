@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 from support import DEFAULT
 
@@ -21,3 +23,24 @@ def local_engine():
     the rest of the run."""
     with Engine(workers=2) as engine:
         yield engine
+
+
+#: Test files that share one xdist worker (``--dist loadgroup``, see ``addopts`` in
+#: pyproject.toml): the numba kernels of hybridpm.optimize take about 40 s of CPU to compile
+#: on a cold cache, in every process that compiles them.  Every other file is a group of its
+#: own, so that a module's fixtures (a dask cluster, a server, a browser) start once.
+GROUPS = {"numba": ("optimize/", "app/test_views_design.py", "cli/test_cli_optimize.py")}
+#: The longest groups, handed out first so that no worker is left with one at the end.
+LONGEST = ("app/test_browser.py", "numba", "analysis/test_workspace.py", "app/test_start.py")
+
+
+def group_of(item: pytest.Item) -> str:
+    path = item.path.relative_to(Path(__file__).parent).as_posix()
+    return next((g for g, files in GROUPS.items() if path.startswith(files)), path)
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    for item in items:
+        item.add_marker(pytest.mark.xdist_group(group_of(item)))
+    rank = {group: k for k, group in enumerate(LONGEST)}
+    items.sort(key=lambda item: rank.get(group_of(item), len(rank)))

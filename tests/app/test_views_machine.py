@@ -552,7 +552,9 @@ def test_a_large_tolerance_study_runs_on_the_shared_engine_with_the_same_result(
     local = view.result
     assert shared.made == []  # a small study stays in this process
     monkeypatch.setattr(tolerance_view, "LARGE_PAIRS", 1)
-    assert view.run() and "shared engine" in view.status.content
+    # Behind this turn the study waits in line: its status is read before it can finish.
+    with shared.engine.turn(lambda: False):
+        assert view.run() and "shared engine" in view.status.content
     wait(view.job)
     assert len(shared.made) == 1 and view.result is not local
     for name in ("position_pct", "orientation_pct", "position_worst", "orientation_worst"):
