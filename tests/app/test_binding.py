@@ -8,7 +8,7 @@ import threading
 import time
 
 import pytest
-from browser import wait_for
+from browser import FakeClock, wait_for
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -131,10 +131,20 @@ def test_buttons_and_uploads_follow_the_same_rules():
         s.stop()
 
 
+def run_due(s: Scheduler) -> None:
+    """Wake the timer thread of ``s`` and wait until it has run every call due by now."""
+    ran = threading.Event()
+    s.call_later(0.0, ran.set)
+    assert ran.wait(5), "the timer thread did not run"
+
+
 @settings(max_examples=10, deadline=None)
 @given(text=st.text("0123456789", min_size=1, max_size=6))
 def test_a_typed_box_applies_only_the_value_left_when_typing_pauses(text):
-    s = Scheduler()
+    # The clock moves only when the test moves it: a loaded machine cannot stretch the
+    # pauses between keystrokes past the settle time.
+    clock = FakeClock()
+    s = Scheduler(clock=clock)
     try:
         closed = False
         lock = threading.RLock()
@@ -145,11 +155,15 @@ def test_a_typed_box_applies_only_the_value_left_when_typing_pauses(text):
         # Typed at a human pace (faster than the settle time): each keystroke sends a value.
         for i in range(1, len(text) + 1):
             box.value = float(text[:i])
-            time.sleep(0.02)
+            clock.now += 0.02
+            run_due(s)
         assert applied == []  # nothing applied, refused or reset while typing
         assert binder.pending(box)
+        clock.now += 0.15
+        run_due(s)
         wait_for(lambda: applied, timeout=5, what="the settled value")
-        time.sleep(0.2)
+        clock.now += 0.2
+        run_due(s)
         assert applied == [float(text)] and not binder.pending(box)
         # settle() applies a pending value at once.
         box.value = 7.5 if float(text) != 7.5 else 8.5
