@@ -5,7 +5,6 @@ its settled value."""
 from __future__ import annotations
 
 import threading
-import time
 
 import pytest
 from browser import FakeClock, wait_for
@@ -177,7 +176,8 @@ def test_a_typed_value_that_would_be_refused_waits_longer_before_it_is(monkeypat
     import app.binding as binding
 
     monkeypatch.setattr(binding, "PATIENCE", 0.4)
-    s = Scheduler()
+    clock = FakeClock()  # moved by hand, as in the test above
+    s = Scheduler(clock=clock)
     try:
         binder = Binder(Owner(threading.RLock(), lambda: False), s)
         box = FakeHandle(1500.0)
@@ -188,14 +188,22 @@ def test_a_typed_value_that_would_be_refused_waits_longer_before_it_is(monkeypat
                 raise ValueError("too small")
 
         binder.on_change(box, lambda: applied.append(box.value), settle=0.1, valid=valid)
-        start = time.monotonic()
+        start = clock.now
         box.value = 1.0  # the first key of "1200": it would be refused
-        time.sleep(0.25)
+        clock.now += 0.25
+        run_due(s)
         assert applied == []  # past the settle time, but a refusal would interrupt the typing
+        clock.now = start + 0.39
+        run_due(s)
+        assert applied == []  # not before the patience is over
+        clock.now = start + 0.4
+        run_due(s)
         wait_for(lambda: applied, timeout=5, what="the refusal at last")
-        assert applied == [1.0] and time.monotonic() - start >= 0.4 - 0.02
+        assert applied == [1.0]
         box.value = 1200.0  # a valid value goes after the settle time
-        time.sleep(0.25)
+        clock.now += 0.25
+        run_due(s)
+        wait_for(lambda: len(applied) == 2, timeout=5, what="the valid value")
         assert applied == [1.0, 1200.0]
     finally:
         s.stop()
