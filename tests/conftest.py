@@ -1,4 +1,5 @@
-"""Shared fixtures: the default design and a local dask cluster."""
+"""Shared fixtures (the default design, a local dask cluster) and the xdist groups of the
+suite's test files."""
 
 from __future__ import annotations
 
