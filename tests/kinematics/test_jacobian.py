@@ -202,10 +202,11 @@ def test_a_leg_of_zero_length_is_singular_without_warnings(case):
     assert (first or not zero[3:].any()) and (second or not zero[:3].any())
     assert inv_cond[0] == 0.0 and smin[0] == 0.0
     assert not np.isfinite(jinv[0, zero]).all() and not np.isfinite(h[0, zero]).all()
-    # The regular pose of the same batch is untouched.
+    # The regular pose of the same batch is untouched (to rounding: a batch and a single
+    # pose may take other BLAS and LAPACK paths; hypothesis found one 1 ulp apart).
     assert kinds[1] == singularity(design, design.reset_pose)
-    assert inv_cond[1] == conditioning(design, design.reset_pose)[0] > 0
-    # (to rounding: a batch and a single pose may take other BLAS paths)
+    single = conditioning(design, design.reset_pose)[0]
+    assert inv_cond[1] == pytest.approx(single, rel=1e-14) and inv_cond[1] > 0
     np.testing.assert_allclose(
         jinv[1], inverse_jacobian(design, design.reset_pose), rtol=1e-12, atol=1e-15
     )
