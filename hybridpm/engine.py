@@ -118,6 +118,10 @@ class Engine:
                     threads_per_worker=1,
                     processes=True,
                     dashboard_address=None,
+                    # No dashboard, but the scheduler's health routes still listen: at a
+                    # free port, not at 8787, where a second cluster on the machine (a
+                    # second test worker) warns and moves.
+                    scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
                     silence_logs=logging.ERROR,
                 )
             scheduler = self._cluster.scheduler_address

@@ -138,6 +138,15 @@ def test_a_local_cluster_hands_every_batch_to_a_worker_at_once(local):
         running.join()
 
 
+def _http_addresses(dask_scheduler) -> list:
+    return [sock.getsockname()[:2] for sock in dask_scheduler.http_server._sockets.values()]
+
+
+def test_a_local_clusters_http_routes_listen_on_loopback_at_a_free_port(local):
+    addresses = local._client.run_on_scheduler(_http_addresses)
+    assert addresses and all(host == "127.0.0.1" and port != 8787 for host, port in addresses)
+
+
 def test_engine_arguments_are_checked():
     with pytest.raises(ValueError, match="either scheduler or workers"):
         Engine(workers=2, scheduler="tcp://127.0.0.1:1")
