@@ -2,8 +2,9 @@
 
 Run by hand: ``python benchmarks/bench_tracking.py``.  Each step moves one actuator by a
 typical slider increment (up to 2 degrees or 20 length units) from a random well-posed
-pose; the target for the median is 10 ms.  Baselines measured in the same run on the same
-targets: a cold ``scipy.optimize.least_squares`` solve of the leg constraints from the
+pose; the target for the median is 10 ms.  The same steps are also timed from the
+KnownPose of the step before, as the app makes them.  Baselines measured in the same run
+on the same targets: a cold ``scipy.optimize.least_squares`` solve of the leg constraints from the
 reset pose, and a warm Newton solve (``forward_kinematics`` from the current pose, without
 the tracker's assembly-mode, singularity and limit checks).
 """
@@ -76,6 +77,15 @@ def main() -> None:
         "live_step (tracking core)",
         latencies(lambda p, c, t: live_step(DESIGN, p, t, actuators=c), cases),
     )
+    # As the app steps: from what the step before knows of the start (its KnownPose).
+    before = [live_step(DESIGN, p, c, actuators=c) for p, c in zip(poses, current, strict=True)]
+    chained = report(
+        "live_step from the step before's KnownPose",
+        latencies(
+            lambda b, t: live_step(DESIGN, b.pose, t, actuators=b.actuators, known=b.known),
+            list(zip(before, target, strict=True)),
+        ),
+    )
     scipy_ms = report(
         "baseline: cold scipy least_squares", latencies(lambda p, c, t: cold_scipy(t), cases)
     )
@@ -95,6 +105,7 @@ def main() -> None:
 
     print(f"\ntarget: median <= 10 ms -> {'met' if live <= 10.0 else 'NOT met'}")
     print(f"cold scipy / live_step median ratio: {scipy_ms / live:.1f}x")
+    print(f"live_step from a KnownPose / without: {chained / live:.2f}x")
     print(f"live_step / warm Newton median ratio: {live / newton_ms:.1f}x (cost of the checks)")
     print(f"event step / plain step median ratio: {event / live:.1f}x")
 
