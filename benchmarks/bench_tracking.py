@@ -4,9 +4,9 @@ Run by hand: ``python benchmarks/bench_tracking.py``.  Each step moves one actua
 typical slider increment (up to 2 degrees or 20 length units) from a random well-posed
 pose; the target for the median is 10 ms.  The same steps are also timed from the
 KnownPose of the step before, as the app makes them.  Baselines measured in the same run
-on the same targets: a cold ``scipy.optimize.least_squares`` solve of the leg constraints from the
-reset pose, and a warm Newton solve (``forward_kinematics`` from the current pose, without
-the tracker's assembly-mode, singularity and limit checks).
+on the same targets: a cold ``scipy.optimize.least_squares`` solve of the leg constraints
+from the reset pose, and a warm Newton solve (``forward_kinematics`` from the current
+pose, without the tracker's assembly-mode, singularity and limit checks).
 """
 
 from __future__ import annotations
