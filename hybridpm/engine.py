@@ -40,6 +40,12 @@ MAX_LOCAL_WORKERS = 256
 POLL_SECONDS = 0.05
 #: Shared arguments kept on the workers for later maps (the most recent ones).
 SHARED_KEPT = 4
+#: Tasks per worker that a map's batches are grouped into at most.  Every task costs
+#: messages between the processes and a pause on its worker (measured on 2 cores with 11
+#: blocks of designs: 1,500 designs/s as one task per block, 2,100 as 2 tasks per worker,
+#: 2,500 as one); two per worker still let a worker that is done early take on more, report
+#: progress twice as often and leave half as much work running past a cancellation.
+TASKS_PER_WORKER = 2
 
 
 class Cancelled(Exception):
@@ -56,9 +62,9 @@ class CancelToken(Protocol):
 Progress = Callable[[int, int], None]
 
 
-def _run_in_worker(fn: Callable, batch: Any, *shared: Any) -> Any:
+def _run_in_worker(fn: Callable, batches: Sequence, *shared: Any) -> list:
     one_thread_per_process()
-    return fn(batch, *shared)
+    return [fn(batch, *shared) for batch in batches]
 
 
 def _workers_arg(workers) -> int:
@@ -105,9 +111,10 @@ class Engine:
 
         if scheduler is None:
             # The workers' stack sampler (every 10 ms) costs the batches several percent.
-            # By default the scheduler hands a worker its next batch only when it reports
-            # one done, a round trip of about 10 ms between batches of 10-20 ms; with no
-            # cap every batch is queued on a worker at once.
+            # With its queue on (a finite worker-saturation), the scheduler hands a worker
+            # its next task only when it reports one done: a round trip of about 10 ms
+            # between tasks; without it every task is queued on a worker at once (2,500
+            # designs/s against 2,200 with one task per worker on 2 cores).
             settings = {
                 "distributed.worker.profile.enabled": False,
                 "distributed.scheduler.worker-saturation": math.inf,
@@ -169,8 +176,10 @@ class Engine:
         fn : callable
             A function of an importable module (workers import it by name).
         batches : sequence
-            One task per batch: give a worker enough work to outweigh the round trip
-            (milliseconds), e.g. a block of designs rather than one.
+            The work, in pieces worth more than a round trip between processes
+            (milliseconds), e.g. a block of designs rather than one; on a cluster they
+            are sent as at most :data:`TASKS_PER_WORKER` tasks per worker of consecutive
+            batches.
         *shared : objects
             Arguments common to every batch, sent to each worker once and kept there
             for the next maps with the same object (a search's prepared task, sent once
@@ -201,29 +210,33 @@ class Engine:
 
     def _distributed(self, fn, batches, shared, progress, cancel) -> list:
         client = self._client
+        if not batches:
+            return []
         sent = [self._scattered(s) for s in shared]
-        futures = [client.submit(_run_in_worker, fn, b, *sent, pure=False) for b in batches]
+        size = -(-len(batches) // (TASKS_PER_WORKER * max(self.workers, 1)))
+        groups = [batches[s : s + size] for s in range(0, len(batches), size)]
+        futures = [client.submit(_run_in_worker, fn, g, *sent, pure=False) for g in groups]
         finished: queue.SimpleQueue = queue.SimpleQueue()
         for i, future in enumerate(futures):
             future.add_done_callback(lambda _, i=i: finished.put(i))
         results: list = [None] * len(futures)
         done = 0
         try:
-            while done < len(futures):
+            while None in results:
                 if cancel is not None and cancel.is_set():
-                    raise Cancelled(f"cancelled after {done} of {len(futures)} batches")
+                    raise Cancelled(f"cancelled after {done} of {len(batches)} batches")
                 try:
                     i = finished.get(timeout=POLL_SECONDS)
                 except queue.Empty:
                     continue
                 results[i] = futures[i].result()
-                done += 1
+                done += len(groups[i])
                 if progress:
-                    progress(done, len(futures))
+                    progress(done, len(batches))
         except BaseException:
             client.cancel(futures)
             raise
-        return results
+        return [result for part in results for result in part]
 
     def _scattered(self, value: Any):
         """The future of ``value`` on every worker, scattered on its first use."""

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hybridpm.engine import Cancelled, Engine
+from hybridpm.engine import TASKS_PER_WORKER, Cancelled, Engine
 from hybridpm.optimize import load_task, optimize
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -117,23 +117,34 @@ def test_shared_arguments_are_sent_once_and_never_stale(local):
         assert list(local.map(np.add, [0.0], np.full(2, float(k)))[0]) == [k, k]
 
 
+def test_many_batches_go_as_a_few_tasks_per_worker_in_order(local):
+    calls = []
+    squares = local.map(pow, list(range(40)), 2, progress=lambda d, t: calls.append((d, t)))
+    assert squares == [k * k for k in range(40)]
+    # One report per task: at most TASKS_PER_WORKER per worker, counting batches.
+    assert len(calls) <= TASKS_PER_WORKER * local.workers and calls[-1] == (40, 40)
+    assert [d for d, _ in calls] == sorted(d for d, _ in calls)
+    assert local.map(pow, [], 2) == []
+
+
 def _scheduled(dask_scheduler) -> tuple[int, int]:
     """Tasks waiting on the scheduler, and tasks handed to workers."""
     handed = sum(len(ws.processing) for ws in dask_scheduler.workers.values())
     return len(dask_scheduler.queued), handed
 
 
-def test_a_local_cluster_hands_every_batch_to_a_worker_at_once(local):
-    # Handed one at a time, a worker would wait a round trip for each next batch.
-    running = threading.Thread(target=local.map, args=(time.sleep, [0.4] * 6))
+def test_a_local_cluster_hands_every_task_to_a_worker_at_once(local):
+    # Handed one at a time, a worker would wait a round trip for each next task.
+    tasks = TASKS_PER_WORKER * local.workers  # one batch each
+    running = threading.Thread(target=local.map, args=(time.sleep, [0.4] * tasks))
     running.start()
     try:
         seen = []
         deadline = time.monotonic() + 10
-        while time.monotonic() < deadline and (not seen or seen[-1][1] < 6):
+        while time.monotonic() < deadline and (not seen or seen[-1][1] < tasks):
             seen.append(local._client.run_on_scheduler(_scheduled))
             time.sleep(0.02)
-        assert seen[-1] == (0, 6)
+        assert seen[-1] == (0, tasks)
     finally:
         running.join()
 
