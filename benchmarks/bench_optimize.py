@@ -8,7 +8,8 @@ baseline, measured in the same run, is the re-check of one design with the ordin
 functions (:class:`hybridpm.optimize.DesignCheck`), design by design.  The first
 evaluation in a process compiles the numba kernels or loads them from numba's on-disk
 cache; both are measured in fresh processes (the compilation with an empty cache
-directory).
+directory).  The serial engine and the local cluster of 2 workers take turns, pass by
+pass.
 
 ``--against REV`` also measures the batch evaluation of the code of revision REV (``git
 archive`` into a temporary directory; its kernels compile there once): two processes,
@@ -184,17 +185,22 @@ def main() -> None:
     if args.quick:
         print(f"machine at the end: {_load()}")
         return
-    rates = {}
-    for workers in (1, 2):
-        with Engine(workers=workers) as engine:
-            engine.map(evaluate_block, blocks[:2], prepared)  # start the workers' imports
-            t = best_of(lambda e=engine: e.map(evaluate_block, blocks, prepared), PASSES)
-            rates[workers] = DESIGNS / t
+    # The two engines take turns, pass by pass, so that the other work on the machine
+    # weighs on both alike.
+    with Engine(workers=1) as serial, Engine(workers=2) as cluster:
+        cluster.map(evaluate_block, blocks[:2], prepared)  # start the workers' imports
+        best = {1: np.inf, 2: np.inf}
+        for _ in range(PASSES):
+            for workers, engine in ((1, serial), (2, cluster)):
+                t = best_of(lambda e=engine: e.map(evaluate_block, blocks, prepared), 1)
+                best[workers] = min(best[workers], t)
+    rates = {workers: DESIGNS / t for workers, t in best.items()}
+    for workers, rate in rates.items():
         kind = "serial" if workers == 1 else "local cluster"
-        verdict = "meets" if rates[workers] >= TARGET_RATE else "MISSES"
+        verdict = "meets" if rate >= TARGET_RATE else "MISSES"
         print(
             f"engine, {workers} worker{'s' if workers > 1 else ''} ({kind}): "
-            f"{rates[workers]:,.0f} designs/s ({verdict} {TARGET_RATE:,})"
+            f"{rate:,.0f} designs/s ({verdict} {TARGET_RATE:,})"
         )
     print(f"speed-up from 1 to 2 workers: x{rates[2] / rates[1]:.2f}")
     example = load_task(EXAMPLE)
