@@ -86,11 +86,10 @@ class PoseState:
         near = kind if kind != "none" else ""
         if not near and inverse_condition < NEAR:
             near = nearest_singularity(jx, jq[:3], length)
-        reach = known.reach if known is not None and known.reach is not None else None
-        return cls(
-            design, pose, q, reach or reachability(design, pose), _frozen(jx), _frozen(jq),
-            inverse_condition, kind, near,
-        )  # fmt: skip
+        reach = None if known is None else known.reach
+        if reach is None:
+            reach = reachability(design, pose)
+        return cls(design, pose, q, reach, _frozen(jx), _frozen(jq), inverse_condition, kind, near)
 
     @property
     def known(self) -> KnownPose:

@@ -240,8 +240,9 @@ class SessionState:
         """Move the platform to ``pose`` (design unit and radians).
 
         ``actuators`` are the actuator values of the pose when the caller knows them, and
-        ``known`` what an actuator step knows of it (its ``KnownPose``); ``source`` names the mover ("user", "demo", "replay", "simulation",
-        "actuators", "sweep", "reset", "design", "task").  A user's pose must be finite and within
+        ``known`` what an actuator step knows of it (its ``KnownPose``); ``source`` names
+        the mover ("user", "demo", "replay", "simulation", "actuators", "sweep", "reset",
+        "design", "task").  A user's pose must be finite and within
         :func:`~app.state.pose.pose_ranges`, else ValueError and nothing changes.
         """
         self._move(self._checked(pose, source), actuators, source, known)
