@@ -52,9 +52,8 @@ def yaw_range(
 
     Yaw is scanned at ``samples`` equal steps over a full turn; both ends of the run of
     reachable samples through 0 are then narrowed to 2^-``steps`` of a step
-    (:func:`_narrow`).  ``position`` defaults
-    to the reset position (0, 0, stroke).  The ends are unwrapped angles: ``high`` may
-    exceed pi when the range passes the half turn.
+    (:func:`_narrow`).  ``position`` defaults to the reset position (0, 0, stroke).  The
+    ends are unwrapped angles: ``high`` may exceed pi when the range passes the half turn.
     """
     pos = position_arg(design, position)
     m = count_arg("samples", samples, 8)
@@ -87,16 +86,16 @@ def _narrow(check, p_in: np.ndarray, p_out: np.ndarray, steps: int) -> np.ndarra
     batch, ``check(bracket indices, values)`` (both (M,)) giving (M,) bool, and keeps the
     section of the first failure from ``p_in``."""
     inner = np.arange(1, SECTIONS) / SECTIONS
-    rows = np.arange(p_in.size)[:, None]
+    rows = np.arange(p_in.size)
+    brackets = np.repeat(rows, inner.size)
     for _ in range(math.ceil(steps / math.log2(SECTIONS))):
         values = p_in[:, None] + inner * (p_out - p_in)[:, None]
-        good = check(np.repeat(rows[:, 0], inner.size), values.ravel()).reshape(values.shape)
-        first = np.where(good.all(axis=1), inner.size, np.argmin(good, axis=1))[:, None]
-        last_good = np.take_along_axis(values, np.maximum(first - 1, 0), axis=1)[:, 0]
-        first_bad = np.take_along_axis(values, np.minimum(first, inner.size - 1), axis=1)[:, 0]
+        good = check(brackets, values.ravel()).reshape(values.shape)
+        # The first failing value of each bracket (inner.size where none fails).
+        first = np.where(good.all(axis=1), inner.size, np.argmin(good, axis=1))
         p_in, p_out = (
-            np.where(first[:, 0] > 0, last_good, p_in),
-            np.where(first[:, 0] < inner.size, first_bad, p_out),
+            np.where(first > 0, values[rows, np.maximum(first - 1, 0)], p_in),
+            np.where(first < inner.size, values[rows, np.minimum(first, inner.size - 1)], p_out),
         )
     return p_in
 
@@ -133,8 +132,9 @@ def tilt_limits(
     """The largest tilt reachable without a gap towards each of ``directions`` azimuths.
 
     Tilts (see :func:`tilt_poses`) are scanned from 0 to pi in ``samples`` steps, then the
-    first failure is narrowed to 2^-``steps`` of a step (:func:`_narrow`).  Returns azimuths (K,) and largest tilts
-    (K,), radians; NaN where the untilted pose is unreachable.
+    first failure is narrowed to 2^-``steps`` of a step (:func:`_narrow`).  Returns
+    azimuths (K,) and largest tilts (K,), radians; NaN where the untilted pose is
+    unreachable.
     """
     pos = position_arg(design, position)
     k = count_arg("directions", directions, 1)
