@@ -222,7 +222,7 @@ class Engine:
         results: list = [None] * len(futures)
         done = 0
         try:
-            while None in results:
+            while done < len(batches):
                 if cancel is not None and cancel.is_set():
                     raise Cancelled(f"cancelled after {done} of {len(batches)} batches")
                 try:
