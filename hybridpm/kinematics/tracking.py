@@ -309,15 +309,18 @@ def live_step(
         conditioning=float(res.conditioning[shown]),
         reached_pose=res.last_pose,
         reached_actuators=res.last_actuators,
-        known=_known(design, states[shown] if len(states) > shown else None, start, current),
+        known=_known(design, states[shown] if len(states) > shown else None, known, start, current),
     )
 
 
-def _known(design: Design, state: _State | None, pose, actuators) -> KnownPose:
-    """The shown pose with what the tracker knows of it; only a start rejected at once
-    has its Jacobians computed here."""
+def _known(design: Design, state: _State | None, given, pose, actuators) -> KnownPose:
+    """The shown pose with what the tracker knows of it (``given``, the caller's
+    KnownPose of the start, for a start rejected at once); only a start rejected at once
+    without one has its Jacobians computed here."""
     if state is not None:
         return KnownPose(state.pose, state.actuators, state.jx, state.jq, state.reach)
+    if given is not None:
+        return given
     jx, jq = constraint_jacobians(design, pose, actuators)
     return KnownPose(pose, actuators, jx, jq, None)
 
