@@ -40,9 +40,10 @@ LOW_COLOR, HIGH_COLOR = np.array([37, 99, 235]), np.array([234, 88, 12])
 GRID_SHARE = 90.0
 #: Seconds between two yaw-range computations (each some 30 to 60 ms of a core).
 YAW_INTERVAL = 0.3
-#: Bisection steps of each end of the live yaw range: 2 pi / 720 / 2^24, about 3e-8 deg,
-#: far below the 0.01 deg shown, for half the work of the core's default 40 (the scan runs
-#: in the background every YAW_INTERVAL while the position moves).
+#: Precision of each end of the live yaw range, in halvings of a scan step: 2 pi / 720 /
+#: 2^24, about 3e-8 deg, far below the 0.01 deg shown, in 8 rounds of narrowing instead of
+#: the 14 of the core's default 40 (the scan runs in the background every YAW_INTERVAL
+#: while the position moves).
 YAW_STEPS = 24
 #: Cubic millimetres per cubic metre.
 MM3_PER_M3 = 1e9
