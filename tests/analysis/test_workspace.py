@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from support import DEFAULT, IMIDAS, random_poses
 
@@ -175,6 +175,8 @@ def test_bad_workspace_input_is_refused(kwargs, match):
     st.lists(st.floats(0.0, 1.0, exclude_max=True), min_size=5, max_size=5),
     st.integers(0, 40),
 )
+# An edge on a section boundary, found by hypothesis: the end is one final width away.
+@example(starts=[5.0], widths=[4.122256295262094] + [1.0] * 4, cuts=[0.75] + [0.0] * 4, steps=30)
 def test_narrowing_closes_in_on_each_brackets_threshold_to_the_asked_precision(
     starts, widths, cuts, steps
 ):
@@ -183,7 +185,9 @@ def test_narrowing_closes_in_on_each_brackets_threshold_to_the_asked_precision(
     edge = p_in + np.array(cuts[: p_in.size]) * width  # fails from here on
     end = orientation._narrow(lambda k, v: v < edge[k], p_in, p_in + width, steps)
     assert np.all((p_in <= end) & ((end < edge) | (end == p_in)))
-    assert np.all(edge - end <= width * 2.0**-steps * (1 + 1e-9))
+    # Exact arithmetic ends within width 2^-steps; each computed value adds a few ulps
+    # (an edge on a section boundary ends exactly one final width away).
+    assert np.all(edge - end <= width * 2.0**-steps + 8 * np.spacing(np.abs(edge)))
 
 
 def test_narrowing_keeps_the_first_failure_from_the_reachable_end():
