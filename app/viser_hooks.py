@@ -20,6 +20,11 @@ This module, the one place that touches viser's internals, adds:
 - :func:`cast_assigned`, viser's cast of a value assigned to a handle's property, with the
   same results: viser's own builds its four array type hints anew on every assignment, most
   of the cost of an assignment, and a pose change makes dozens.
+- :func:`set_pose_vector`, viser's write of a scene node's position or orientation, with
+  the same results: viser's own compares with ``np.allclose``, which costs more than the
+  rest of the write, and the platform moves on every pose change.
+- :func:`assign`: several array properties of one scene node set as one update message
+  (viser sends one message per assigned property, and each costs as much again).
 - :func:`send_value`: a GUI value sent to the browser again without being set (see
   :meth:`app.binding.Binder.resend`).
 - :func:`quiet_closed_connections`: viser's warning about an update queued on a closed
@@ -42,6 +47,7 @@ import gzip
 import hashlib
 import hmac
 import http
+import math
 import re
 import threading
 import warnings
@@ -59,6 +65,8 @@ import viser._gui_api as _gui_api
 import viser._gui_handles as _gui_handles
 import viser._icons as _icons
 import viser._messages as _messages
+import viser._scene_api as _scene_api
+import viser._scene_handles as _scene_handles
 import websockets.asyncio.server as _ws_server
 from websockets.datastructures import Headers
 from websockets.http11 import Response
@@ -338,8 +346,57 @@ def cast_assigned(self, hint, value, prop_name: str):
     return value
 
 
+_set_pose = _scene_handles._set_pose_vector
+#: ``np.allclose``'s default tolerances, which viser's pose writes use.
+_RTOL, _ATOL = 1e-5, 1e-8
+
+
+def set_pose_vector(current, value, length: int, queue, make_message) -> None:
+    """What viser's ``_set_pose_vector`` does with a node's new position or orientation
+    ``value``: cast, skipped when ``np.allclose`` to ``current``, else written into
+    ``current`` and queued; the comparison done on the few floats directly."""
+    cast = _scene_api.cast_vector(value, length)
+    if all(
+        a == b or (math.isfinite(b) and abs(a - b) <= _ATOL + _RTOL * abs(b))
+        for a, b in zip(cast, current.tolist(), strict=True)
+    ):
+        return
+    current[:] = cast
+    queue(make_message(cast))
+
+
+def assign(handle, **values) -> None:
+    """Set array properties of the scene node ``handle`` (``name=array``, arrays only) as
+    viser's own assignment does (cast, unchanged values skipped, stored in place), sending
+    those that changed in one update message."""
+    impl = handle._impl
+    if impl.removed:
+        raise RuntimeError(f"Cannot assign to a removed {type(handle).__name__}.")
+    hints = handle._prop_hints
+    updates = {}
+    for name, value in values.items():
+        current = getattr(impl.props, name)
+        value = cast_assigned(handle, hints[name], value, name)
+        if not isinstance(value, np.ndarray):
+            raise TypeError(f"{name} must be given as an array")
+        if isinstance(current, np.ndarray):
+            value = value.astype(current.dtype, copy=False)
+            if np.array_equal(current, value):
+                continue
+        if isinstance(current, np.ndarray) and value.shape == current.shape:
+            current[:] = value
+        else:
+            setattr(impl.props, name, value.copy())
+        updates[name] = value.copy()  # the wire's own snapshot, as viser queues
+    if updates:
+        impl.api._queue_scene_message(_messages.SceneNodeUpdateMessage(impl.name, updates))
+        for name in updates:
+            handle._on_prop_assigned(name)
+
+
 _ws_server.serve = _guarded_serve
 _props.AssignablePropsBase._cast_value_recursive = cast_assigned
+_scene_handles._set_pose_vector = set_pose_vector
 _gui_api.GuiApi._handle_file_transfer_start = _guarded_start
 _gui_api.svg_from_icon = _gui_handles.svg_from_icon = svg_from_icon
 

@@ -1,5 +1,6 @@
-"""The speed-ups of app.viser_hooks give what viser's own code gives: the icons' text and
-the cast of a value assigned to a handle's property."""
+"""The speed-ups of app.viser_hooks give what viser's own code gives: the icons' text, the
+cast of a value assigned to a handle's property, a node's pose writes and several array
+properties assigned at once."""
 
 from __future__ import annotations
 
@@ -7,11 +8,14 @@ import dataclasses
 import typing
 
 import numpy as np
+import pytest
+import viser
 import viser._assignable_props_api
 import viser._gui_api
 import viser._gui_handles
 import viser._icons
 import viser._messages
+import viser._scene_handles
 from hypothesis import given
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import array_shapes, arrays
@@ -99,3 +103,89 @@ def test_icons_come_from_one_read_of_visers_archive_with_visers_text(make_sessio
     make_session()
     make_session()
     assert len(opened) == 1
+
+
+#: Pose vectors near one another: equal, within np.allclose's tolerances, just outside,
+#: apart, and not finite.
+COMPONENTS = st.sampled_from(
+    [0.0, 1.0, -2.5, 1e-9, 2000.0, 2000.0 + 1e-3, 2000.04, np.inf, -np.inf, np.nan]
+)
+
+
+@given(st.integers(3, 4).flatmap(lambda n: st.tuples(*[st.tuples(COMPONENTS, COMPONENTS)] * n)))
+def test_a_nodes_pose_write_is_viser_s_own(pairs):
+    current, value = (np.array(side, dtype=float) for side in zip(*pairs, strict=True))
+    assert viser._scene_handles._set_pose_vector is viser_hooks.set_pose_vector
+    results = []
+    for write in (viser_hooks._set_pose, viser_hooks.set_pose_vector):
+        stored, sent = current.copy(), []
+        write(stored, value, current.size, sent.append, lambda v: ("message", v))
+        results.append((stored, sent))
+    (viser_stored, viser_sent), (stored, sent) = results
+    np.testing.assert_array_equal(stored, viser_stored)
+    assert len(sent) == len(viser_sent)  # the same message, or none
+    if sent:
+        assert all(type(v) is float for v in sent[0][1])
+        np.testing.assert_array_equal(sent[0][1], viser_sent[0][1])  # NaN equal to NaN
+    with pytest.raises(ValueError, match="shape"):
+        viser_hooks.set_pose_vector(current, value[:2], current.size, sent.append, tuple)
+
+
+@pytest.fixture
+def server():
+    s = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    yield s
+    s.stop()
+
+
+def _sent(server, run) -> list:
+    """The scene update messages that ``run()`` queues on ``server``."""
+    sent = []
+    original = server._websock_server.queue_message
+    server._websock_server.queue_message = lambda m: (sent.append(m), original(m))
+    try:
+        run()
+    finally:
+        server._websock_server.queue_message = original
+    return [m for m in sent if isinstance(m, viser._messages.SceneNodeUpdateMessage)]
+
+
+def test_arrays_assigned_at_once_are_one_message_with_what_one_by_one_would_send(server):
+    start = dict(batched_wxyzs=np.tile([1.0, 0, 0, 0], (4, 1)), batched_positions=np.zeros((4, 3)))
+    rng = np.random.default_rng(3)
+    vertices, faces = rng.random((5, 3)), np.array([[0, 1, 2]])
+    one, many = (
+        server.scene.add_batched_meshes_simple(name, vertices, faces, **start) for name in "ab"
+    )
+    new = dict(
+        batched_wxyzs=rng.random((4, 4)),
+        batched_positions=[[1, 2, 3]] * 4,  # a list, cast as viser casts it
+        batched_scales=rng.random((4, 3)),
+        batched_colors=rng.random((4, 3)),  # intensities, made uint8
+    )
+    singles = _sent(server, lambda: [setattr(one, k, v) for k, v in new.items()])
+    merged = _sent(server, lambda: viser_hooks.assign(many, **new))
+    assert len(singles) == 4 and len(merged) == 1
+    for name in new:
+        np.testing.assert_array_equal(getattr(many, name), getattr(one, name))
+        wire = merged[0].updates[name]
+        np.testing.assert_array_equal(wire, singles[list(new).index(name)].updates[name])
+        assert wire.dtype == getattr(one, name).dtype
+        assert wire is not getattr(many._impl.props, name)  # a snapshot, not the stored array
+    # Unchanged values are not sent; a shape change replaces the array.
+    again = _sent(server, lambda: viser_hooks.assign(many, **new))
+    assert again == []
+    grown = rng.random((6, 3))
+    [message] = _sent(
+        server,
+        lambda: viser_hooks.assign(
+            many, batched_scales=new["batched_scales"], batched_positions=grown
+        ),
+    )
+    assert list(message.updates) == ["batched_positions"]
+    np.testing.assert_array_equal(many.batched_positions, grown.astype(np.float32))
+    with pytest.raises(TypeError, match="array"):
+        viser_hooks.assign(many, batched_scales=None)
+    many.remove()
+    with pytest.raises(RuntimeError, match="removed"):
+        viser_hooks.assign(many, batched_positions=grown)
