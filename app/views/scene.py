@@ -5,11 +5,12 @@ Every part stands where the design says: the U-joints, bodies and labels at its 
 B_v, the motor bodies on its first U-joint axes, the balls at its platform anchors and the
 plate in the plane of its outer anchors (a built machine's leg geometry included).
 
-The six legs are drawn as three batched meshes, one instance per leg: the bodies (a sleeve
-on a motor leg, a housing on a piston leg) at the U-joint centres turning with the legs, the
-moving rods sliding along them, and the balls of the spherical joints.  A pose change then
-assigns one array per part kind, and the platform's pose: viser compares and queues every
-assigned value, so fewer assignments are what keeps a redraw cheap.
+The six legs are drawn as one batched mesh of twelve instances: the bodies (a sleeve on a
+motor leg, a housing on a piston leg) at the U-joint centres turning with the legs, then the
+moving rods sliding along them, both a scaled unit rod.  The balls of the spherical joints
+are a batched mesh in the platform's frame, where they do not move.  A pose change then
+sends one update for the legs (their turns, places and lengths at once) and the platform's
+pose: viser queues a message per assigned value, and messages are most of a redraw's cost.
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ from hybridpm.model import meshes
 from hybridpm.model.legs import ACTUATOR_LEGS, ACTUATOR_NAMES, MOTOR_LEGS
 from hybridpm.model.toolframe import ToolFrame
 
+from ..viser_hooks import assign
 from .base import View
 
 MOTOR_COLOR = (52, 110, 200)
@@ -36,9 +38,15 @@ BAD_COLOR = (220, 38, 38)
 PIVOT_COLOR = (236, 72, 153)
 
 _MOTOR = np.isin(np.arange(6), MOTOR_LEGS)
-#: Per-leg colours of the bodies and the rods (motor legs blue, piston legs grey).
-BODY_COLORS = np.where(_MOTOR[:, None], SLEEVE_COLOR, HOUSING_COLOR).astype(np.uint8)
-ROD_COLORS = np.where(_MOTOR[:, None], MOTOR_COLOR, ROD_COLOR).astype(np.uint8)
+#: The instances of the legs' batched mesh: the bodies of legs 1..6, then their rods.
+BODIES, RODS = slice(0, 6), slice(6, 12)
+#: Colours of the legs' instances (motor legs blue, piston legs grey) and of the balls.
+LEG_COLORS = np.concatenate(
+    [
+        np.where(_MOTOR[:, None], SLEEVE_COLOR, HOUSING_COLOR),
+        np.where(_MOTOR[:, None], MOTOR_COLOR, ROD_COLOR),
+    ]
+).astype(np.uint8)
 BALL_COLORS = np.tile(np.array(BALL_COLOR, dtype=np.uint8), (6, 1))
 
 
@@ -47,9 +55,11 @@ class MechanismView:
 
     Attributes
     ----------
-    bodies, rods, balls : batched mesh handles
-        One instance per leg (legs 1..6), placed by ``batched_positions``,
-        ``batched_wxyzs`` and ``batched_scales``.
+    legs : batched mesh handle
+        The bodies (instances :data:`BODIES`) and the rods (:data:`RODS`) of legs 1..6,
+        placed by ``batched_positions``, ``batched_wxyzs`` and ``batched_scales``.
+    balls : batched mesh handle
+        The balls of legs 1..6 at the platform anchors, in the platform frame.
     base, joints, plate : mesh handles
         The base plate, the U-joints with the motor bodies, and the platform plate (in the
         platform frame).
@@ -111,17 +121,14 @@ class MechanismView:
         B = design.base_points
         rest = meshes.leg_parts(design, design.reset_pose)
         rod, ball = meshes.unit_rod(), meshes.ball()
-        up = np.tile([1.0, 0.0, 0.0, 0.0], (6, 1))
-        self.bodies = self.scene.add_batched_meshes_simple(
-            "/legs/bodies", rod.vertices, rod.faces, up, B,
-            batched_scales=rest.body_scales, batched_colors=BODY_COLORS,
-        )  # fmt: skip
-        self.rods = self.scene.add_batched_meshes_simple(
-            "/legs/rods", rod.vertices, rod.faces, up, B,
-            batched_scales=np.ones((6, 3)), batched_colors=ROD_COLORS,
+        up = np.tile([1.0, 0.0, 0.0, 0.0], (12, 1))
+        self.legs = self.scene.add_batched_meshes_simple(
+            "/legs/parts", rod.vertices, rod.faces, up, np.concatenate([B, B]),
+            batched_scales=np.concatenate([rest.body_scales, np.ones((6, 3))]),
+            batched_colors=LEG_COLORS,
         )  # fmt: skip
         self.balls = self.scene.add_batched_meshes_simple(
-            "/legs/balls", ball.vertices, ball.faces, up, B,
+            "/platform/balls", ball.vertices, ball.faces, up[:6], design.platform_points,
             batched_scales=rest.ball_scales, batched_colors=BALL_COLORS,
         )  # fmt: skip
         names = dict(zip(ACTUATOR_LEGS.tolist(), ACTUATOR_NAMES, strict=True))
@@ -137,18 +144,20 @@ class MechanismView:
         ``bad_legs`` (6,) flags the legs whose actuator or joints are outside their limits.
         """
         parts = meshes.leg_parts(self.design, pose)
-        self.bodies.batched_wxyzs = parts.wxyz
-        self.rods.batched_wxyzs = parts.wxyz
-        self.rods.batched_positions = parts.rod_positions
-        self.rods.batched_scales = parts.rod_scales
-        self.balls.batched_positions = parts.ball_positions
         bad = np.asarray(bad_legs, dtype=bool)
+        colors = {}
         if not np.array_equal(bad, self.bad):
             self.bad = bad.copy()
             red = bad[:, None]
-            self.bodies.batched_colors = np.where(red, BAD_COLOR, BODY_COLORS).astype(np.uint8)
-            self.rods.batched_colors = np.where(red, BAD_COLOR, ROD_COLORS).astype(np.uint8)
-            self.balls.batched_colors = np.where(red, BAD_COLOR, BALL_COLORS).astype(np.uint8)
+            colors["batched_colors"] = np.where(np.tile(red, (2, 1)), BAD_COLOR, LEG_COLORS)
+            assign(self.balls, batched_colors=np.where(red, BAD_COLOR, BALL_COLORS))
+        assign(
+            self.legs,
+            batched_wxyzs=np.concatenate([parts.wxyz, parts.wxyz]),
+            batched_positions=np.concatenate([parts.body_positions, parts.rod_positions]),
+            batched_scales=np.concatenate([parts.body_scales, parts.rod_scales]),
+            **colors,
+        )
         self.platform.position = pose[:3]
         self.platform.wxyz = quaternion(pose)
 

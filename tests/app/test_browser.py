@@ -65,8 +65,8 @@ def test_the_page_loads_without_errors_and_draws_the_mechanism(ui):
         "/platform/plate",
         "/base",
         "/ujoints",
-        "/legs/rods",
-        "/legs/balls",
+        "/legs/parts",
+        "/platform/balls",
     ]
     wait_for(
         lambda: page.evaluate(

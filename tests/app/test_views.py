@@ -8,8 +8,8 @@ import math
 
 import numpy as np
 import pytest
+from scenes import ball_centres, rod_ends
 from support import DEFAULT
-from viser.transforms import SO3
 
 from app.views.construction import ConstructionView
 from app.views.efforts import EffortsView, moving_efforts
@@ -17,7 +17,7 @@ from app.views.file import FileView
 from app.views.log import LINES_SHOWN, LogView
 from app.views.pose import PoseView
 from app.views.readouts import ReadoutsView
-from app.views.scene import SceneView
+from app.views.scene import BAD_COLOR, BODIES, RODS, SceneView
 from app.views.share import ShareView
 from hybridpm import Design, inverse_kinematics
 from hybridpm.dynamics import MassProperties, inverse_dynamics
@@ -52,23 +52,25 @@ def test_slider_values_drive_the_readouts_and_the_scene(session):
     np.testing.assert_allclose(mechanism.platform.position, pose[:3])
     # Each leg's rod runs along the leg, from where it starts to the anchor A_v, and the
     # body turns with it at the U-joint; the ball sits on A_v.
-    turns = SO3(np.asarray(mechanism.rods.batched_wxyzs))
-    ends = np.asarray(mechanism.rods.batched_positions) + turns.apply(
-        np.stack([np.zeros(6), np.zeros(6), np.asarray(mechanism.rods.batched_scales)[:, 2]], 1)
-    )
-    np.testing.assert_allclose(ends, A, atol=1e-6)
-    np.testing.assert_allclose(np.asarray(mechanism.balls.batched_positions), A, atol=1e-9)
-    np.testing.assert_allclose(np.asarray(mechanism.bodies.batched_positions), DEFAULT.base_points)
-    np.testing.assert_allclose(mechanism.bodies.batched_wxyzs, mechanism.rods.batched_wxyzs)
-    # Out of limits: a leg turns red and the status names the limit.
+    legs = mechanism.legs
+    np.testing.assert_allclose(rod_ends(legs), A, atol=1e-6)
+    np.testing.assert_allclose(ball_centres(mechanism), A, atol=1e-3)  # float32 in the scene
+    np.testing.assert_allclose(legs.batched_positions[BODIES], DEFAULT.base_points, rtol=1e-6)
+    np.testing.assert_array_equal(legs.batched_wxyzs[BODIES], legs.batched_wxyzs[RODS])
+    # Out of limits: a leg turns red (body, rod and ball) and the status names the limit.
     pose_view.sliders[2].value = 3500.0
     bad = session.state.pose_state.bad_legs
     assert bad[1] and bad.any()
-    red = np.all(np.asarray(mechanism.bodies.batched_colors) == (220, 38, 38), axis=1)
-    np.testing.assert_array_equal(red, bad)
+    for colors in (
+        legs.batched_colors[BODIES],
+        legs.batched_colors[RODS],
+        mechanism.balls.batched_colors,
+    ):
+        np.testing.assert_array_equal(np.all(colors == BAD_COLOR, axis=1), bad)
     assert "Piston 1" in readouts.status.content and "above the maximum" in readouts.status.content
     pose_view.sliders[2].value = 2000.0  # back within the limits: no leg red
-    assert not np.any(np.all(np.asarray(mechanism.bodies.batched_colors) == (220, 38, 38), axis=1))
+    assert not np.any(np.all(legs.batched_colors == BAD_COLOR, axis=1))
+    assert not np.any(np.all(mechanism.balls.batched_colors == BAD_COLOR, axis=1))
 
 
 def test_a_pose_beyond_a_sliders_range_or_not_finite_is_refused(session, recorded):

@@ -12,8 +12,8 @@ import math
 import numpy as np
 import pytest
 from browser import wait_for
+from scenes import ball_centres, rod_ends
 from support import DEFAULT, perturbed
-from viser.transforms import SO3
 
 from app.text import plain
 from app.views import tolerance as tolerance_view
@@ -23,7 +23,7 @@ from app.views.geometry import MAX_BYTES, GeometryView
 from app.views.pose import PoseView
 from app.views.readouts import ReadoutsView
 from app.views.replay import ReplayView
-from app.views.scene import SceneView
+from app.views.scene import BODIES, RODS, SceneView
 from app.views.tolerance import ToleranceView, shares_by_kind
 from app.views.tool import ToolView
 from app.views.trajectory import MAX_LINES, TrajectoryView
@@ -172,15 +172,11 @@ def test_the_scene_draws_a_perturbed_machine_at_its_points_and_the_tool_frame_wo
     state.set_pose(pose)
     B = MACHINE.base_points
     A = platform_anchors(MACHINE.platform_points, pose)
-    np.testing.assert_allclose(np.asarray(mechanism.bodies.batched_positions), B)
-    np.testing.assert_allclose(np.asarray(mechanism.balls.batched_positions), A, atol=1e-9)
-    turns = SO3(np.asarray(mechanism.rods.batched_wxyzs))
-    lengths = np.asarray(mechanism.rods.batched_scales)[:, 2]
-    ends = np.asarray(mechanism.rods.batched_positions) + turns.apply(
-        np.stack([np.zeros(6), np.zeros(6), lengths], 1)
-    )
-    np.testing.assert_allclose(ends, A, atol=1e-6)
-    starts = np.asarray(mechanism.rods.batched_positions)
+    legs = mechanism.legs
+    np.testing.assert_allclose(legs.batched_positions[BODIES], B, rtol=1e-6)
+    np.testing.assert_allclose(ball_centres(mechanism), A, atol=DRAWN)
+    np.testing.assert_allclose(rod_ends(legs), A, atol=DRAWN)
+    starts = legs.batched_positions[RODS]
     legs = (A - B) / np.linalg.norm(A - B, axis=1)[:, None]
     np.testing.assert_allclose(np.cross(starts - B, legs), 0.0, atol=DRAWN)  # on the leg
     # The U-joint blocks are centred on B_v; each motor body lies on its own first U-joint
