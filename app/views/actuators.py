@@ -194,9 +194,7 @@ class ActuatorsView(View):
                 zip(self.sliders, actuators_to_display(self.state.actuators), strict=True)
             ):
                 # Rounded to the slider's step, as the browser shows it.
-                slider.value = float(
-                    np.clip(round(float(value), _digits(k)), slider.min, slider.max)
-                )
+                slider.value = min(max(round(float(value), _digits(k)), slider.min), slider.max)
         if self._ghost_key is not None and not self._same_state(self._ghost_key):
             self.hide_modes("cleared: the pose changed")
 

@@ -5,8 +5,6 @@ position), and the singularity class with the conditioning bar and its warning."
 
 from __future__ import annotations
 
-import numpy as np
-
 from hybridpm.model.toolframe import pivot_position
 from hybridpm.model.units import actuators_to_display, pose_to_display
 
@@ -89,7 +87,7 @@ class ReadoutsView(View):
         self.singularity.content = (
             f"**Singularity**: {ps.kind} &nbsp; **Inverse condition number**: {ic:.3f}"
         )
-        self.bar.value = float(np.clip(100.0 * ic, 0.0, 100.0))
+        self.bar.value = min(max(100.0 * float(ic), 0.0), 100.0)
         self.bar.color = bar_color(ic)
         message = ps.warning()
         self.warning.content = f"**Warning**: {message}" if message else ""
