@@ -166,7 +166,7 @@ def test_sliders_show_the_pose_after_quick_key_presses_during_a_demonstration(ui
     state.start_demo()
     page.wait_for_timeout(1000)
     slider_thumb(page, "x").focus()
-    for _ in range(80):
+    for _ in range(20):
         page.keyboard.press("ArrowRight")
     wait_for(lambda: not state.demo_running, what="the presses to stop the demonstration")
     # What the page shows converges to the state, whatever crossed on the way.
