@@ -148,19 +148,28 @@ class Scheduler:
 
 
 class Owner:
-    """What timed calls and jobs need of their owner: its lock and whether it is closed."""
+    """What timed calls, jobs and GUI callbacks need of their owner: its lock, whether it
+    is closed, and ``batch()``, a context that groups the updates made inside into one
+    (a viser atomic update: one message window, one wake-up of its event loop)."""
 
-    def __init__(self, lock: threading.RLock, closed: Callable[[], bool]):
+    def __init__(
+        self,
+        lock: threading.RLock,
+        closed: Callable[[], bool],
+        batch: Callable[[], contextlib.AbstractContextManager] = contextlib.nullcontext,
+    ):
         self.lock = lock
         self.closed = closed
+        self.batch = batch
 
     def run(self, fn: Callable[[], None]) -> None:
-        """``fn()`` holding the lock, unless the owner is closed."""
+        """``fn()`` holding the lock inside one batch, unless the owner is closed."""
         if self.closed():
             return
         with self.lock:
             if not self.closed():
-                fn()
+                with self.batch():
+                    fn()
 
 
 class Coalescer:

@@ -132,9 +132,8 @@ class SessionState:
     ):
         self.lock = threading.RLock()
         self.closed = False
-        self.owner = Owner(self.lock, lambda: self.closed)
+        self.owner = Owner(self.lock, lambda: self.closed, batch)
         self.scheduler = scheduler
-        self._batch = batch
         self._clock = clock
         self._subscribers: dict[str, list[Callable[[Change], None]]] = {}
         self.pose_state = PoseState.of(design, design.reset_pose)
@@ -200,7 +199,7 @@ class SessionState:
     @contextlib.contextmanager
     def changing(self):
         """Hold the lock and group every notification made inside into one batch."""
-        with self.lock, self._batch():
+        with self.lock, self.owner.batch():
             yield
 
     def _emit(self, kind: str, source: str = "", detail: object = None) -> None:

@@ -1,9 +1,10 @@
-"""The binding helper: every GUI callback runs under the session lock, never after the
-session closed, never for the echo of the app's own writes, and a typed box applies only
-its settled value."""
+"""The binding helper: every GUI callback runs under the session lock and inside one batch
+of updates, never after the session closed, never for the echo of the app's own writes,
+and a typed box applies only its settled value."""
 
 from __future__ import annotations
 
+import contextlib
 import threading
 
 import pytest
@@ -41,22 +42,42 @@ class FakeHandle:
     on_click = on_upload = on_update
 
 
+#: How deep the fakes' batch of updates is (viser's atomic update) in this thread.
+_batched = threading.local()
+
+
+@contextlib.contextmanager
+def batch():
+    _batched.depth = in_batch() + 1
+    try:
+        yield
+    finally:
+        _batched.depth -= 1
+
+
+def in_batch() -> int:
+    return getattr(_batched, "depth", 0)
+
+
 def send_value(handle) -> None:
-    """What :func:`app.viser_hooks.send_value` does to a viser handle, for the fakes."""
+    """What :func:`app.viser_hooks.send_value` does to a viser handle, for the fakes (the
+    value sent, and whether inside a batch)."""
     handle.sent.append(handle._value)
+    handle.sent_batched.append(in_batch() > 0)
 
 
 class Harness:
     def __init__(self, scheduler):
         self.closed = False
         self.lock = threading.RLock()
-        self.binder = Binder(Owner(self.lock, lambda: self.closed), scheduler, send_value)
+        owner = Owner(self.lock, lambda: self.closed, batch)
+        self.binder = Binder(owner, scheduler, send_value)
         self.handle = FakeHandle()
-        self.calls: list[tuple[float, bool]] = []
+        self.calls: list[tuple[float, bool, bool]] = []
         self.binder.on_change(self.handle, self._callback)
 
     def _callback(self):
-        self.calls.append((self.handle.value, self.lock._is_owned()))
+        self.calls.append((self.handle.value, self.lock._is_owned(), in_batch() > 0))
 
 
 _OPS = st.lists(
@@ -81,7 +102,7 @@ def test_callbacks_run_for_user_changes_only_and_with_the_lock(ops):
             else:
                 h.handle.value = float(value)
                 if not h.closed and float(value) != before:
-                    expected.append((float(value), True))
+                    expected.append((float(value), True, True))
         assert h.calls == expected
     finally:
         s.stop()
@@ -108,7 +129,7 @@ def test_a_user_change_during_a_quiet_write_in_another_thread_is_not_dropped():
         release.set()
         worker.join(5)
         user.join(5)
-        assert h.calls == [(321.0, True)]
+        assert h.calls == [(321.0, True, True)]
     finally:
         s.stop()
 
@@ -217,6 +238,7 @@ class SendingHandle(FakeHandle):
     def __init__(self, value=0.0):
         super().__init__(value)
         self.sent: list[float] = []
+        self.sent_batched: list[bool] = []
 
     @FakeHandle.value.setter
     def value(self, new):
@@ -244,6 +266,7 @@ def test_a_confirmed_handle_gets_its_value_sent_back_even_when_unchanged(schedul
     plain.browser_sets(30.0)
     assert runs == [30.0]  # the re-sending is quiet: no second run
     assert slider.sent[-1] == 30.0 and slider.value == 30.0
+    assert slider.sent_batched == [True]  # with the change's own updates, in one batch
     assert plain.sent == []
 
 

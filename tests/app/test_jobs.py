@@ -3,6 +3,7 @@ latest-only jobs with progress and cancellation, and the player's pacing."""
 
 from __future__ import annotations
 
+import contextlib
 import threading
 import time
 
@@ -33,6 +34,28 @@ def scheduler():
 
 def owner(closed=lambda: False) -> Owner:
     return Owner(threading.RLock(), closed)
+
+
+def test_an_owners_call_runs_holding_its_lock_inside_one_batch_unless_it_is_closed():
+    lock, closed, log = threading.RLock(), [False], []
+
+    @contextlib.contextmanager
+    def batch():
+        log.append("begin")
+        try:
+            yield
+        finally:
+            log.append("end")
+
+    o = Owner(lock, lambda: closed[0], batch)
+    o.run(lambda: log.append(("call", lock._is_owned())))
+    assert log == ["begin", ("call", True), "end"]
+    closed[0] = True
+    o.run(lambda: log.append("after closing"))
+    assert log == ["begin", ("call", True), "end"]  # no call, no batch
+    with pytest.raises(ZeroDivisionError):
+        Owner(lock, lambda: False, batch).run(lambda: 1 / 0)
+    assert log[-1] == "end" and not lock._is_owned()  # ended and released all the same
 
 
 @settings(max_examples=20, deadline=None)
