@@ -6,7 +6,9 @@ from Python as the pose sliders make it (pose state, scene, readouts, sliders, e
 subscribed to it), then the settled analyses it triggers (live efforts, accuracy ellipsoid,
 figures, yaw range), then the demonstration's rate.  The baseline in the same run is the IK
 alone; ``--against REV`` (default: the last commit before the app's redesign) measures the
-same in a temporary checkout of that revision and prints the ratio.
+same in a temporary checkout of that revision and prints the ratio.  The medians are given
+over the whole run and for the best of :data:`~common.ROUNDS` rounds of it (the other load on
+the machine only ever slows a round down); the ratio compares the best rounds.
 """
 
 from __future__ import annotations
@@ -21,8 +23,10 @@ import time
 from pathlib import Path
 
 import numpy as np
+from common import ROUNDS, best_round_median
 
 ROOT = Path(__file__).resolve().parents[1]
+TARGET_MS = 4.8
 #: The last commit of the app before its redesign into state and views.
 BEFORE_REDESIGN = "dbaa96e"
 
@@ -84,11 +88,13 @@ def measure(root: Path) -> dict:
             context.close()
     finally:
         app.stop()
-    ms = lambda v: float(np.median(v) * 1e3)  # noqa: E731
+    ms = [1e3 * t for t in costs]
     return {
-        "change_median_ms": ms(costs),
-        "change_p95_ms": float(np.percentile(costs, 95) * 1e3),
-        "settled_median_ms": ms(settled),
+        "change_ms": ms,
+        "change_median_ms": float(np.median(ms)),
+        "change_p95_ms": float(np.percentile(ms, 95)),
+        "settled_ms": [1e3 * t for t in settled],
+        "settled_median_ms": float(np.median(settled) * 1e3),
         "ik_median_us": float(np.median(ik) * 1e6),
         "demo_rate": rate,
     }
@@ -98,10 +104,15 @@ def measure_revision(rev: str) -> dict:
     """:func:`measure` in a temporary worktree of ``rev``, in a fresh interpreter."""
     with tempfile.TemporaryDirectory() as tmp:
         tree = Path(tmp) / "tree"
-        subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "-q", "--detach", str(tree), rev], check=True)
+        subprocess.run(
+            ["git", "-C", str(ROOT), "worktree", "add", "-q", "--detach", str(tree), rev],
+            check=True,
+        )
         try:
             script = Path(tmp) / "bench.py"
             script.write_text(Path(__file__).read_text())
+            helpers = Path(__file__).with_name("common.py")
+            (Path(tmp) / helpers.name).write_text(helpers.read_text())
             out = subprocess.run(
                 [sys.executable, str(script), "--json"],
                 cwd=tree,
@@ -111,7 +122,9 @@ def measure_revision(rev: str) -> dict:
                 check=True,
             ).stdout
         finally:
-            subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force", str(tree)], check=True)
+            subprocess.run(
+                ["git", "-C", str(ROOT), "worktree", "remove", "--force", str(tree)], check=True
+            )
     return json.loads(out.strip().splitlines()[-1])
 
 
@@ -125,17 +138,26 @@ def main() -> None:
         return
     now = measure(ROOT)
     before = measure_revision(args.against)
+    for fig in (now, before):
+        fig["change_best_ms"] = best_round_median(fig["change_ms"])
+        fig["settled_best_ms"] = best_round_median(fig["settled_ms"])
     for label, fig in (("now", now), (f"at {args.against}", before)):
         print(
-            f"{label:>14}: pose change median {fig['change_median_ms']:.2f} ms, "
+            f"{label:>14}: pose change median {fig['change_median_ms']:.2f} ms "
+            f"(best of {ROUNDS} rounds {fig['change_best_ms']:.2f} ms), "
             f"p95 {fig['change_p95_ms']:.2f} ms (IK alone {fig['ik_median_us']:.0f} us); "
             f"settled analyses {fig['settled_median_ms']:.2f} ms; "
             f"demonstration {fig['demo_rate']:.1f} updates/s"
         )
+    ratio = now["change_best_ms"] / before["change_best_ms"]
+    both = (now["change_best_ms"] + now["settled_best_ms"]) / (
+        before["change_best_ms"] + before["settled_best_ms"]
+    )
     print(
-        f"ratio now / before: pose change {now['change_median_ms'] / before['change_median_ms']:.2f}, "
-        f"pose change + analyses {(now['change_median_ms'] + now['settled_median_ms']) / (before['change_median_ms'] + before['settled_median_ms']):.2f} "
-        "(target: at most 1, and a pose change at most 4.8 ms median)"
+        f"ratio now / before (best rounds): pose change {ratio:.2f}, pose change + analyses "
+        f"{both:.2f} (target: at most 1, and a pose change at most {TARGET_MS:g} ms median: "
+        f"{'met' if now['change_best_ms'] <= TARGET_MS else 'NOT met'} in the best round, "
+        f"{'met' if now['change_median_ms'] <= TARGET_MS else 'NOT met'} over the whole run)"
     )
 
 

@@ -20,6 +20,20 @@ def best_of(fn: Callable[[], object], repeat: int = 3) -> float:
     return min(times)
 
 
+#: Rounds a latency benchmark's samples are split into, in order.
+ROUNDS = 5
+
+
+def best_round_median(values, rounds: int = ROUNDS) -> float:
+    """The smallest of the medians of ``values`` taken in ``rounds`` consecutive rounds.
+
+    The other work sharing this machine's two cores comes and goes within seconds, and
+    only ever slows a round down: the best round is what the code costs on the quiet
+    machine, the overall median what it cost in this run.
+    """
+    return float(min(np.median(part) for part in np.array_split(np.asarray(values), rounds)))
+
+
 def pose_box(design: Design) -> tuple[np.ndarray, np.ndarray]:
     """Bounds (6,) of the random benchmark poses: a box around the reset pose."""
     s = design.stroke
