@@ -19,10 +19,31 @@ _MOTOR = np.isin(np.arange(6), MOTOR_LEGS)
 
 
 def unit_rod(sections: int = 24) -> trimesh.Trimesh:
-    """Cylinder of radius 1 from z = 0 to z = 1."""
-    rod = trimesh.creation.cylinder(radius=1.0, height=1.0, sections=sections)
-    rod.apply_translation([0.0, 0.0, 0.5])
-    return rod
+    """Cylinder of radius 1 from z = 0 to z = 1, faces wound outwards.
+
+    The caps have rim vertices of their own.  A renderer that averages the face normals
+    at each vertex (as the browser does) then keeps the side's normals radial however
+    unevenly the rod is scaled: a leg is drawn far longer than wide, and rim vertices
+    shared with the caps would turn the side's normals nearly along the axis, which lights
+    the legs as if edge-on and draws them almost black.
+    """
+    n = sections
+    angle = 2.0 * np.pi * np.arange(n) / n
+    ring = np.stack([np.cos(angle), np.sin(angle), np.zeros(n)], axis=1)
+    top = ring + [0.0, 0.0, 1.0]
+    # Side rings (0, n), cap rings (2n, 3n), then the cap centres (4n, 4n + 1).
+    vertices = np.concatenate([ring, top, ring, top, [[0.0, 0.0, 0.0], [0.0, 0.0, 1.0]]])
+    k, after = np.arange(n), (np.arange(n) + 1) % n
+    centre = np.full(n, 4 * n)
+    faces = np.concatenate(
+        [
+            np.stack([k, after, n + after], axis=1),
+            np.stack([k, n + after, n + k], axis=1),
+            np.stack([centre, 2 * n + after, 2 * n + k], axis=1),
+            np.stack([centre + 1, 3 * n + k, 3 * n + after], axis=1),
+        ]
+    )
+    return trimesh.Trimesh(vertices, faces, process=False)
 
 
 def ball() -> trimesh.Trimesh:
