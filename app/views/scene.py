@@ -181,6 +181,12 @@ class SceneView(View):
         # map is one more pass over the scene in every frame, and viser draws continuously.
         self.scene.configure_environment_map(hdri=None)
         self.scene.configure_default_lights(cast_shadow=False)
+        # Without the environment map, the default lights leave what faces the viewer
+        # sideways (the legs) nearly black: a sky-and-ground light shows their colours.
+        self.scene.add_light_hemisphere(
+            "/lights/hemisphere", sky_color=(255, 255, 255), ground_color=(110, 110, 120),
+            intensity=1.5,
+        )  # fmt: skip
         self.mechanism = MechanismView(self.scene, state.design)
         self.mechanism.update(state.pose, state.pose_state.bad_legs)
         self.mechanism.set_tool(state.tool)
