@@ -5,6 +5,8 @@ position), and the singularity class with the conditioning bar and its warning."
 
 from __future__ import annotations
 
+import math
+
 from hybridpm.model.toolframe import pivot_position
 from hybridpm.model.units import actuators_to_display, pose_to_display
 
@@ -87,7 +89,10 @@ class ReadoutsView(View):
         self.singularity.content = (
             f"**Singularity**: {ps.kind} &nbsp; **Inverse condition number**: {ic:.3f}"
         )
-        self.bar.value = min(max(100.0 * float(ic), 0.0), 100.0)
+        # In whole percent (the line above gives the number): a small move then sends no
+        # update for the bar.
+        percent = 100.0 * float(ic)
+        self.bar.value = float(min(max(round(percent), 0), 100)) if math.isfinite(percent) else 0.0
         self.bar.color = bar_color(ic)
         message = ps.warning()
         self.warning.content = f"**Warning**: {message}" if message else ""

@@ -89,6 +89,11 @@ def test_a_pose_beyond_a_sliders_range_or_not_finite_is_refused(session, recorde
 def test_the_singularity_readout_names_the_class_and_warns_on_entering(session, recorded):
     readouts = session.view(ReadoutsView)
     assert readouts.bar.color == "green" and readouts.warning.content == ""
+    # The bar in whole percent of the inverse condition number.
+    for z in (1800.0, 2300.0):
+        session.state.set_pose([50.0, -30.0, z, 0.05, 0.0, 0.1])
+        ic = session.state.pose_state.inverse_condition
+        assert readouts.bar.value == round(100 * ic) and f"{ic:.3f}" in readouts.singularity.content
     # Second kind: roll -30 deg at z = 500 puts anchor 1 on motor 1's radial axis.
     session.state.set_pose([0.0, 400.0, 500.0, math.radians(-30.0), 0.0, 0.0])
     assert "Singularity**: second kind" in readouts.singularity.content
