@@ -175,6 +175,14 @@ def test_sliders_show_the_pose_after_quick_key_presses_during_a_demonstration(ui
         timeout=10,
         what="the x box to show the pose",
     )
+    # Every press has landed once the pose stays put: none is left for the next test.
+    seen = [state.pose.copy()]
+    page.wait_for_timeout(300)
+    wait_for(
+        lambda: np.array_equal(seen[-1], state.pose) or seen.append(state.pose.copy()),
+        interval=0.3,
+        what="the pose to stay put",
+    )
 
 
 def test_keys_nudge_the_pose_by_the_step_shown_and_start_and_stop_the_demonstration(ui):
