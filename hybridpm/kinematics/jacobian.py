@@ -264,25 +264,32 @@ def surely_regular(det, frobenius_sq, tol: float):
         return np.abs(det) >= tol * np.asarray(frobenius_sq) ** 3
 
 
+#: Up to this many matrices, :func:`singularity_codes` takes their SVDs at once: for a few,
+#: the determinant test that spares most of them costs more than it saves (a live pose).
+DIRECT_SVD = 8
+
+
 def singularity_codes(
     jx: np.ndarray, motor_jq: np.ndarray, length: float, tol: float
 ) -> np.ndarray:
     """Singularity class indices into ``SINGULARITY_CLASSES`` for J_x (N, 6, 6) and the
-    motor entries of J_q (N, 3), with rotations weighted by ``length``.
+    motor entries of J_q (N, 3), with rotations weighted by ``length``: first kind where
+    sigma_min < ``tol`` sigma_max, second kind where a motor entry is below ``tol`` length.
     """
-    jx_h = jx.copy()
-    jx_h[:, :, 3:] /= length
+    jx_h = jx / np.repeat([1.0, length], 3)
     # A J_x that is not finite (a leg of zero length has no direction) is of the first kind.
-    finite = np.all(np.isfinite(jx_h), axis=(1, 2))
-    jx_h[~finite] = 0.0
-    unsure = ~surely_regular(np.linalg.det(jx_h), np.einsum("nij,nij->n", jx_h, jx_h), tol)
+    finite = np.isfinite(jx_h).all(axis=(1, 2))
     first = ~finite
-    unsure &= finite
-    if unsure.any():
-        sv = np.linalg.svd(jx_h[unsure], compute_uv=False)
-        first[unsure] = ~(sv[:, -1] >= tol * sv[:, 0])
-    second = ~(np.min(np.abs(motor_jq), axis=1) >= tol * length)
-    return first.astype(int) + 2 * second.astype(int)
+    check = finite
+    if len(jx_h) > DIRECT_SVD:
+        safe = np.where(first[:, None, None], 0.0, jx_h)
+        frobenius = np.einsum("nij,nij->n", safe, safe)
+        check = finite & ~surely_regular(np.linalg.det(safe), frobenius, tol)
+    if check.any():
+        sv = np.linalg.svd(jx_h[check], compute_uv=False)
+        first[check] = ~(sv[:, -1] >= tol * sv[:, 0])
+    second = ~(np.abs(motor_jq).min(axis=1) >= tol * length)
+    return first + 2 * second
 
 
 def singularity(design: Design, poses, tol: float = SINGULARITY_TOL):

@@ -21,6 +21,7 @@ from hybridpm import (
 )
 from hybridpm.kinematics.inverse import leg_vectors
 from hybridpm.kinematics.jacobian import (
+    DIRECT_SVD,
     SINGULARITY_CLASSES,
     SINGULARITY_TOL,
     LegState,
@@ -28,6 +29,7 @@ from hybridpm.kinematics.jacobian import (
     homogeneous_jacobian,
     motor_normals,
     pose_rate_from_twist,
+    singularity_codes,
     twist_from_pose_rate,
 )
 from hybridpm.model.legs import ACTUATOR_LEGS
@@ -241,3 +243,53 @@ def test_poses_in_the_base_plane_give_no_warnings(x, y, angles, built):
         second = np.min(np.abs(jq[i, :3])) < SINGULARITY_TOL * design.characteristic_length
         assert kind == SINGULARITY_CLASSES[int(first) + 2 * int(second)]
         assert (inv_cond[i] == 0.0) or (finite and np.all(jq[i] != 0))
+
+
+def _codes_by_definition(jx, motor_jq, length, tol):
+    """Singularity codes from the SVD of every weighted J_x (a non-finite one: first kind)."""
+    out = []
+    for m, q in zip(jx, motor_jq, strict=True):
+        h = m / np.repeat([1.0, length], 3)
+        if np.all(np.isfinite(h)):
+            sv = np.linalg.svd(h, compute_uv=False)
+            first = not sv[-1] >= tol * sv[0]
+        else:
+            first = True
+        out.append(int(first) + 2 * int(not np.min(np.abs(q)) >= tol * length))
+    return np.array(out)
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    st.integers(1, 3 * DIRECT_SVD),
+    st.integers(0, 2**32 - 1),
+    st.sampled_from([SINGULARITY_TOL, 0.05, 0.3]),
+)
+def test_singularity_codes_are_the_svd_classes_for_few_and_many_matrices(count, seed, tol):
+    # Matrices from regular to singular (one row scaled down), some not finite, and motor
+    # entries on both sides of the threshold: the determinant test of a batch only spares
+    # SVDs, it never changes a class.
+    rng = np.random.default_rng(seed)
+    length = 1500.0
+    jx = rng.normal(size=(count, 6, 6)) * np.repeat([1.0, length], 3)
+    jx[:, 0] *= 10.0 ** rng.uniform(-6, 0, count)[:, None]
+    jx[rng.random(count) < 0.1, 2, 4] = rng.choice([np.nan, np.inf])
+    motor_jq = length * rng.uniform(0.0, 2 * tol, (count, 3))
+    codes = singularity_codes(jx, motor_jq, length, tol)
+    np.testing.assert_array_equal(codes, _codes_by_definition(jx, motor_jq, length, tol))
+    assert codes.dtype.kind == "i"
+
+
+def test_singularity_codes_of_real_poses_are_the_same_one_by_one_and_in_a_batch():
+    poses = random_poses(DEFAULT, 200, seed=7)
+    jx, jq = constraint_jacobians(DEFAULT, poses)
+    length = DEFAULT.characteristic_length
+    batch = singularity_codes(jx, jq[:, :3], length, SINGULARITY_TOL)
+    single = [
+        singularity_codes(jx[k : k + 1], jq[k : k + 1, :3], length, SINGULARITY_TOL)[0]
+        for k in range(200)
+    ]
+    np.testing.assert_array_equal(batch, single)
+    np.testing.assert_array_equal(
+        batch, _codes_by_definition(jx, jq[:, :3], length, SINGULARITY_TOL)
+    )
