@@ -93,9 +93,11 @@ def _joints(design: Design, d: np.ndarray) -> np.ndarray:
     axial = np.sum(d * data.joint_axes, axis=-1)
     tangent = np.sum(d * data.tangents, axis=-1)
     normal = np.sum(d * data.normals, axis=-1)
-    a13 = np.arctan2(normal, tangent)
-    a24 = np.arctan2(np.hypot(tangent, normal), axial)
-    return np.stack([a13, a24, a35], axis=-1)
+    out = np.empty(a35.shape + (3,))
+    out[..., 0] = np.arctan2(normal, tangent)
+    out[..., 1] = np.arctan2(np.hypot(tangent, normal), axial)
+    out[..., 2] = a35
+    return out
 
 
 #: The limits checked by :func:`reachability`, in the column order of its table.

@@ -37,15 +37,13 @@ def _rotation(roll: np.ndarray, pitch: np.ndarray, yaw: np.ndarray) -> np.ndarra
     angles = np.stack([roll, pitch, yaw])
     (cr, cp, cy), (sr, sp, sy) = np.cos(angles), np.sin(angles)
     cysp, sysp = cy * sp, sy * sp
-    R = np.stack(
-        [
-            cy * cp, cysp * sr - sy * cr, cysp * cr + sy * sr,
-            sy * cp, sysp * sr + cy * cr, sysp * cr - cy * sr,
-            -sp, cp * sr, cp * cr,
-        ],
-        axis=-1,
-    )  # fmt: skip
-    return R.reshape(roll.shape + (3, 3))
+    # Filled entry by entry: np.stack of nine arrays costs more than the arithmetic for
+    # the one pose of a live update.
+    R = np.empty(roll.shape + (3, 3))
+    R[..., 0, 0], R[..., 0, 1], R[..., 0, 2] = cy * cp, cysp * sr - sy * cr, cysp * cr + sy * sr
+    R[..., 1, 0], R[..., 1, 1], R[..., 1, 2] = sy * cp, sysp * sr + cy * cr, sysp * cr - cy * sr
+    R[..., 2, 0], R[..., 2, 1], R[..., 2, 2] = -sp, cp * sr, cp * cr
+    return R
 
 
 def quaternion(poses) -> np.ndarray:
