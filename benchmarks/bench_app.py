@@ -88,16 +88,24 @@ def measure(root: Path) -> dict:
             context.close()
     finally:
         app.stop()
-    ms = [1e3 * t for t in costs]
     return {
-        "change_ms": ms,
-        "change_median_ms": float(np.median(ms)),
-        "change_p95_ms": float(np.percentile(ms, 95)),
+        "change_ms": [1e3 * t for t in costs],
         "settled_ms": [1e3 * t for t in settled],
-        "settled_median_ms": float(np.median(settled) * 1e3),
         "ik_median_us": float(np.median(ik) * 1e6),
         "demo_rate": rate,
     }
+
+
+def summarised(fig: dict) -> dict:
+    """``fig`` of :func:`measure` with the medians (over the run and in its best round) and
+    the p95 of its pose changes and settled analyses."""
+    out = dict(fig)
+    for kind in ("change", "settled"):
+        ms = fig[f"{kind}_ms"]
+        out[f"{kind}_median_ms"] = float(np.median(ms))
+        out[f"{kind}_best_ms"] = best_round_median(ms)
+    out["change_p95_ms"] = float(np.percentile(fig["change_ms"], 95))
+    return out
 
 
 def measure_revision(rev: str) -> dict:
@@ -136,11 +144,8 @@ def main() -> None:
     if args.json:
         print(json.dumps(measure(Path.cwd())))
         return
-    now = measure(ROOT)
-    before = measure_revision(args.against)
-    for fig in (now, before):
-        fig["change_best_ms"] = best_round_median(fig["change_ms"])
-        fig["settled_best_ms"] = best_round_median(fig["settled_ms"])
+    now = summarised(measure(ROOT))
+    before = summarised(measure_revision(args.against))
     for label, fig in (("now", now), (f"at {args.against}", before)):
         print(
             f"{label:>14}: pose change median {fig['change_median_ms']:.2f} ms "
