@@ -5,7 +5,8 @@ from __future__ import annotations
 
 import re
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 
 CHROMIUM = "/usr/bin/chromium"
 CHROMIUM_ARGS = [
@@ -54,8 +55,30 @@ def wait_for(
         time.sleep(interval)
 
 
-def open_page(context, app, errors: list[str] | None = None):
-    """Open the app in a new page; return (page, its session) once both are ready."""
+#: Moves the page's 3D view out of the viewport (``shown`` false) or back.  viser draws the
+#: view only while it is in sight (an IntersectionObserver on its container), and here it
+#: is drawn in software: about a third of a core with the page still, more than a core
+#: while the pose moves, taken from the tests beside it.  Out of sight, the scene is still
+#: built from the server's messages; only the drawing stops.
+SCENE_IN_SIGHT = """(shown) => {
+  const view = document.querySelector("canvas[data-engine]").closest('div[style*="z-index: 0"]');
+  view.style.transform = shown ? "" : "translateX(-100000px)";
+}"""
+
+
+@contextmanager
+def scene_in_sight(page) -> Iterator[None]:
+    """The page's 3D view drawn, for a test that looks at it or clicks it."""
+    page.evaluate(SCENE_IN_SIGHT, True)
+    try:
+        yield
+    finally:
+        page.evaluate(SCENE_IN_SIGHT, False)
+
+
+def open_page(context, app, errors: list[str] | None = None, url: str | None = None):
+    """Open the app (``url``, else its own) in a new page with its 3D view out of sight (see
+    :func:`scene_in_sight`); return (page, its session) once both are ready."""
     before = set(app.sessions)
     page = context.new_page()
     if errors is not None:
@@ -68,8 +91,10 @@ def open_page(context, app, errors: list[str] | None = None):
             ),
         )
         page.on("pageerror", lambda exc: errors.append(str(exc)))
-    page.goto(app.url)
+    page.goto(url or app.url)
     page.wait_for_function("() => !document.body.innerText.includes('Connecting')", timeout=30000)
+    page.wait_for_selector("canvas[data-engine]", state="attached", timeout=30000)
+    page.evaluate(SCENE_IN_SIGHT, False)
     new = wait_for(lambda: set(app.sessions) - before, what="the session of the new page")
     return page, app.sessions[max(new)]
 

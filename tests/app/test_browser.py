@@ -13,6 +13,7 @@ from browser import (
     number_box,
     open_page,
     open_tab,
+    scene_in_sight,
     scene_point,
     slider_thumb,
     type_keys,
@@ -74,10 +75,10 @@ def test_the_page_loads_without_errors_and_draws_the_mechanism(ui):
         ),
         what="the mechanism's scene nodes",
     )
-    page.wait_for_timeout(1500)
-    pixels = np.asarray(
-        Image.open(BytesIO(page.locator("canvas").first.screenshot())).convert("RGB"), dtype=float
-    )
+    with scene_in_sight(page):
+        page.wait_for_timeout(1500)
+        shot = page.locator("canvas").first.screenshot()
+    pixels = np.asarray(Image.open(BytesIO(shot)).convert("RGB"), dtype=float)
     # The mechanism's coloured parts are on screen: blue motor legs and the green plate.
     blue = (pixels[..., 2] > 150) & (pixels[..., 0] < 90)
     green = (pixels[..., 1] > 150) & (pixels[..., 2] < 200) & (pixels[..., 1] > pixels[..., 0] + 20)
@@ -190,7 +191,8 @@ def test_keys_nudge_the_pose_by_the_step_shown_and_start_and_stop_the_demonstrat
     state = session.state
     type_keys(number_box(page, "Key step"), "2")
     wait_for(lambda: state.keys.step == (2.0, 1.0), what="the typed key step")
-    page.mouse.click(*scene_point(page))  # the keys are no longer a box's
+    with scene_in_sight(page):
+        page.mouse.click(*scene_point(page))  # the keys are no longer a box's
     for key in ("ArrowRight", "ArrowRight", "ArrowRight", "Shift+ArrowDown", "Control+ArrowLeft"):
         page.keyboard.press(key)
     expected = DEFAULT.reset_pose + [6.0, 0, -2.0, -np.radians(1.0), 0, 0]
@@ -323,12 +325,8 @@ def test_a_copied_link_opens_the_same_state_and_mode_in_a_second_page(ui, app, b
     page.get_by_role("button", name="Copy link", exact=True).click()
     link = wait_for(lambda: page.evaluate("() => window.hybridpmLastLink"), what="the link")
     assert "mode=Analyse" in link and "tab=Dynamics" in link
-    before = set(app.sessions)
-    other = browser.new_page()
+    other, opened = open_page(browser, app, url=link)
     try:
-        other.goto(link)
-        new = wait_for(lambda: set(app.sessions) - before, what="the second page's session")
-        opened = app.sessions[max(new)]
         wait_for(
             lambda: opened.state.design == code[0] and np.array_equal(opened.state.pose, code[1]),
             what="the shared design and pose",
@@ -426,16 +424,17 @@ def test_the_demonstration_moves_the_platform_and_a_double_click_stops_it(ui):
     # A double-click on the 3D view, left of the control panel; its two clicks a little
     # apart, as the browser throttles what it sends.  A browser short of CPU may deliver
     # them further apart than a double-click: then, as a person would, double-click again.
-    point = scene_point(page)
-    for _ in range(3):
-        page.mouse.click(*point)
-        page.wait_for_timeout(250)
-        page.mouse.click(*point)
-        try:
-            wait_for(lambda: not session.state.demo_running, timeout=8, what="the double-click")
-            break
-        except AssertionError:
-            continue
+    with scene_in_sight(page):
+        point = scene_point(page)
+        for _ in range(3):
+            page.mouse.click(*point)
+            page.wait_for_timeout(250)
+            page.mouse.click(*point)
+            try:
+                wait_for(lambda: not session.state.demo_running, timeout=8, what="the double-click")
+                break
+            except AssertionError:
+                continue
     assert not session.state.demo_running, "three double-clicks did not stop the demonstration"
     wait_for(
         lambda: not page.get_by_role("checkbox", name="Demonstration").is_checked(), what="the box"

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from browser import number_box, open_tab, set_number, wait_for
+from browser import number_box, open_tab, scene_in_sight, set_number, wait_for
 from PIL import Image
 
 from app.views.picture import AnimationView, PictureView
@@ -16,7 +16,8 @@ def ui(open_session):
     page, session, errors = open_session
     open_tab(page, "Data")
     open_tab(page, "Picture")
-    yield page, session
+    with scene_in_sight(page):
+        yield page, session
     assert errors == []
 
 
