@@ -55,30 +55,35 @@ def wait_for(
         time.sleep(interval)
 
 
-#: Moves the page's 3D view out of the viewport (``shown`` false) or back.  viser draws the
-#: view only while it is in sight (an IntersectionObserver on its container), and here it
-#: is drawn in software: about a third of a core with the page still, more than a core
-#: while the pose moves, taken from the tests beside it.  Out of sight, the scene is still
-#: built from the server's messages; only the drawing stops.
-SCENE_IN_SIGHT = """(shown) => {
-  const view = document.querySelector("canvas[data-engine]").closest('div[style*="z-index: 0"]');
-  view.style.transform = shown ? "" : "translateX(-100000px)";
-}"""
+#: A page script that keeps the 3D view out of the viewport unless the page's root has the
+#: class ``scene-in-sight`` (see :func:`scene_in_sight`).  viser draws the view only while
+#: it is in sight (an IntersectionObserver on the view's container, the grandparent of
+#: three.js's canvas wrapper), and here it is drawn in software: compiling its shaders
+#: costs seconds of CPU per page, drawing it a third of a core with the page still and more
+#: than a core while the pose moves, taken from the tests beside it.  Out of sight, the
+#: scene is still built from the server's messages; only the drawing waits.
+SCENE_OUT_OF_SIGHT = """document.addEventListener("DOMContentLoaded", () => {
+  const style = document.createElement("style");
+  style.textContent = "html:not(.scene-in-sight) div:has(> div > div > canvas[data-engine])"
+    + " { transform: translateX(-100000px); }";
+  document.head.appendChild(style);
+});"""
 
 
 @contextmanager
 def scene_in_sight(page) -> Iterator[None]:
-    """The page's 3D view drawn, for a test that looks at it or clicks it."""
-    page.evaluate(SCENE_IN_SIGHT, True)
+    """The page's 3D view drawn, for a test that looks at it or clicks it (pages of the
+    browser fixture keep it out of sight: :data:`SCENE_OUT_OF_SIGHT`)."""
+    page.evaluate("() => document.documentElement.classList.add('scene-in-sight')")
     try:
         yield
     finally:
-        page.evaluate(SCENE_IN_SIGHT, False)
+        page.evaluate("() => document.documentElement.classList.remove('scene-in-sight')")
 
 
 def open_page(context, app, errors: list[str] | None = None, url: str | None = None):
-    """Open the app (``url``, else its own) in a new page with its 3D view out of sight (see
-    :func:`scene_in_sight`); return (page, its session) once both are ready."""
+    """Open the app (``url``, else its own) in a new page; return (page, its session) once
+    both are ready."""
     before = set(app.sessions)
     page = context.new_page()
     if errors is not None:
@@ -93,8 +98,6 @@ def open_page(context, app, errors: list[str] | None = None, url: str | None = N
         page.on("pageerror", lambda exc: errors.append(str(exc)))
     page.goto(url or app.url)
     page.wait_for_function("() => !document.body.innerText.includes('Connecting')", timeout=30000)
-    page.wait_for_selector("canvas[data-engine]", state="attached", timeout=30000)
-    page.evaluate(SCENE_IN_SIGHT, False)
     new = wait_for(lambda: set(app.sessions) - before, what="the session of the new page")
     return page, app.sessions[max(new)]
 

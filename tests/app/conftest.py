@@ -122,7 +122,7 @@ def open_session(app, browser):
 @pytest.fixture(scope="module")
 def browser(tmp_path_factory):
     """A headless Chromium (Debian's) driven by Playwright, one per test module."""
-    from browser import CHROMIUM, CHROMIUM_ARGS, VIEWPORT
+    from browser import CHROMIUM, CHROMIUM_ARGS, SCENE_OUT_OF_SIGHT, VIEWPORT
     from playwright.sync_api import sync_playwright
 
     with sync_playwright() as p:
@@ -134,5 +134,6 @@ def browser(tmp_path_factory):
             viewport=VIEWPORT,
             accept_downloads=True,
         )
+        context.add_init_script(SCENE_OUT_OF_SIGHT)
         yield context
         context.close()
