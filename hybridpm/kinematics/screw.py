@@ -186,19 +186,35 @@ def thesis_forward_kinematics(design: Design, actuators, tol: float = 1e-9) -> T
     scale = design.characteristic_length
 
     def joints_of(u):
-        a13 = np.empty(6)
-        a35 = np.empty(6)
-        a13[MOTOR_LEGS], a13[PISTON_LEGS] = motors, u[:3]
-        a35[MOTOR_LEGS], a35[PISTON_LEGS] = u[9:], pistons
-        return a13, u[3:9], a35
+        a13 = np.empty(u.shape[:-1] + (6,))
+        a35 = np.empty(u.shape[:-1] + (6,))
+        a13[..., MOTOR_LEGS], a13[..., PISTON_LEGS] = motors, u[..., :3]
+        a35[..., MOTOR_LEGS], a35[..., PISTON_LEGS] = u[..., 9:], pistons
+        return a13, u[..., 3:9], a35
 
     def residuals(u):
         pts = branch_points(design, *joints_of(u))
-        d = np.linalg.norm(pts[DISTANCE_PAIRS[:, 0]] - pts[DISTANCE_PAIRS[:, 1]], axis=1)
+        d = np.linalg.norm(
+            pts[..., DISTANCE_PAIRS[:, 0], :] - pts[..., DISTANCE_PAIRS[:, 1], :], axis=-1
+        )
         return (d - targets) / scale
 
+    def jacobian(u):
+        # Forward differences with scipy's step, the 12 steps as one batch of joint values
+        # (one evaluation of the screws instead of twelve).
+        h = np.sqrt(np.finfo(float).eps) * np.maximum(1.0, np.abs(u))
+        h = (u + h) - u
+        return ((residuals(u + np.diag(h)) - residuals(u)) / h[:, None]).T
+
     sol = least_squares(
-        residuals, x0, method="lm", xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=2000
+        residuals,
+        x0,
+        jac=jacobian,
+        method="lm",
+        xtol=1e-15,
+        ftol=1e-15,
+        gtol=1e-15,
+        max_nfev=2000,
     )
     a13, a24, a35 = joints_of(sol.x)
     points = branch_points(design, a13, a24, a35)
