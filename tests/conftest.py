@@ -30,9 +30,14 @@ def local_engine():
 #: pyproject.toml): the numba kernels of hybridpm.optimize take about 40 s of CPU to compile
 #: on a cold cache, in every process that compiles them.  Every other file is a group of its
 #: own, so that a module's fixtures (a dask cluster, a server, a browser) start once.
-GROUPS = {"numba": ("optimize/", "app/test_views_design.py", "cli/test_cli_optimize.py")}
+#: The browser tests' files are one group too: they share one app and one Chromium
+#: (package fixtures in tests/app/conftest.py; starting them costs seconds).
+GROUPS = {
+    "numba": ("optimize/", "app/test_views_design.py", "cli/test_cli_optimize.py"),
+    "browser": ("app/test_browser",),
+}
 #: The longest groups, handed out first so that no worker is left with one at the end.
-LONGEST = ("app/test_browser.py", "numba", "analysis/test_workspace.py", "app/test_start.py")
+LONGEST = ("browser", "numba", "analysis/test_workspace.py", "app/test_start.py")
 
 
 def group_of(item: pytest.Item) -> str:

@@ -97,9 +97,10 @@ def session(make_session):
     return make_session()
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope="package")
 def app():
-    """The app served in-process on a free port, one per test module."""
+    """The app served in-process on a free port, shared by the browser tests' files (one
+    xdist group, see tests/conftest.py)."""
     from app.server import HybridApp
 
     server = HybridApp(port=0)
@@ -109,8 +110,8 @@ def app():
 
 @pytest.fixture(scope="module")
 def open_session(app, browser):
-    """One page of the module's app for the tests of one session (opening a page costs
-    seconds here): (page, its session, the console errors it logs)."""
+    """One page of the app for the tests of one module (opening a page costs seconds
+    here): (page, its session, the console errors it logs)."""
     from browser import open_page
 
     errors: list[str] = []
@@ -119,9 +120,9 @@ def open_session(app, browser):
     page.close()
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope="package")
 def browser(tmp_path_factory):
-    """A headless Chromium (Debian's) driven by Playwright, one per test module."""
+    """A headless Chromium (Debian's) driven by Playwright, shared as :func:`app` is."""
     from browser import CHROMIUM, CHROMIUM_ARGS, SCENE_OUT_OF_SIGHT, VIEWPORT
     from playwright.sync_api import sync_playwright
 
