@@ -359,11 +359,14 @@ def assembly_modes(
     starts_arr[0] = guess
     result = _newton(design, np.repeat(act, starts, axis=0), starts_arr, MAX_ITERATIONS)
     length = design.characteristic_length
+    # A solution is kept unless an earlier kept one lies within the merge distance: the
+    # first of those left is kept and every one near it dropped, in one batch per mode.
+    left = np.flatnonzero(result.converged)
     keep: list[int] = []
-    for i in np.flatnonzero(result.converged):
-        p = result.pose[i]
-        if all(pose_distance(p, result.pose[j], length) > 1e-6 * length for j in keep):
-            keep.append(i)
+    while left.size:
+        keep.append(left[0])
+        near = pose_distance(result.pose[left], result.pose[left[0]], length) <= 1e-6 * length
+        left = left[~np.atleast_1d(near)]
     idx = np.array(keep, dtype=int)
     if idx.size:
         dist = pose_distance(result.pose[idx], np.broadcast_to(guess, (idx.size, 6)), length)
