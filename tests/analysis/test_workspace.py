@@ -443,7 +443,7 @@ def test_a_design_study_refuses_absurd_sizes_before_it_starts(kwargs, needle):
 # -- design study -----------------------------------------------------------------------
 
 
-def test_design_study_in_parallel_equals_serial_and_skips_invalid_pairs():
+def test_design_study_in_parallel_equals_serial_and_skips_invalid_pairs(local_engine):
     kwargs = {"resolution": 8}
     calls = []
     serial = design_study(
@@ -454,7 +454,9 @@ def test_design_study_in_parallel_equals_serial_and_skips_invalid_pairs():
         progress=lambda d, t: calls.append((d, t)),
         **kwargs,
     )
-    parallel = design_study([1000, 1600], [1500, 2000], 2000, workers=2, **kwargs)
+    parallel = design_study(
+        [1000, 1600], [1500, 2000], 2000, scheduler=local_engine.address, **kwargs
+    )
     assert [(r["inner_radius"], r["outer_radius"]) for r in serial] == [
         (1000, 1500),
         (1000, 2000),
