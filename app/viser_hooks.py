@@ -17,6 +17,9 @@ This module, the one place that touches viser's internals, adds:
   entries) for every icon past the 32 it caches, and again for every tab of a tab group each
   time a tab is added; one session of this app uses more icons than that, so building a tab's
   GUI took over a second.  The archive is now read once per process and each icon once.
+- :func:`prop_hints`, the type hints of a handle's properties, built once per class of
+  properties: viser builds them for every handle it makes, about half of the time a tab's
+  session takes to build its GUI (some 170 handles).
 - :func:`cast_assigned`, viser's cast of a value assigned to a handle's property, with the
   same results: viser's own builds its four array type hints anew on every assignment, most
   of the cost of an assignment, and a pose change makes dozens.
@@ -55,6 +58,7 @@ import zipfile
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import get_type_hints
 from urllib.parse import parse_qs, urlsplit
 
 import numpy as np
@@ -325,6 +329,20 @@ def svg_from_icon(icon_name: str) -> str:
         return _icon_archive().read(f"{icon_name}.svg").decode("utf-8")
 
 
+@functools.cache
+def _hints_of(props_type: type) -> dict:
+    return get_type_hints(props_type)
+
+
+def prop_hints(self) -> dict:
+    """viser's ``_prop_hints`` of a handle (its properties' type hints, which viser only
+    reads), shared by every handle of the same class of properties."""
+    return _hints_of(type(self._impl.props))
+
+
+_cached_hints = functools.cached_property(prop_hints)
+_cached_hints.__set_name__(_props.AssignablePropsBase, "_prop_hints")
+
 _cast = _props.AssignablePropsBase._cast_value_recursive
 _ARRAY_HINTS = {npt.NDArray[t]: t for t in (np.float16, np.float32, np.float64)}
 _COLOR_HINT = npt.NDArray[np.uint8]
@@ -396,6 +414,7 @@ def assign(handle, **values) -> None:
 
 _ws_server.serve = _guarded_serve
 _props.AssignablePropsBase._cast_value_recursive = cast_assigned
+_props.AssignablePropsBase._prop_hints = _cached_hints
 _scene_handles._set_pose_vector = set_pose_vector
 _gui_api.GuiApi._handle_file_transfer_start = _guarded_start
 _gui_api.svg_from_icon = _gui_handles.svg_from_icon = svg_from_icon

@@ -84,6 +84,21 @@ def test_colors_and_arrays_are_cast_to_the_hinted_dtype():
     assert half.dtype == np.float16
 
 
+def test_every_handles_property_hints_are_its_props_classes_built_once(session):
+    handles = [
+        h
+        for view in session.views.values()
+        for h in vars(view).values()
+        if isinstance(h, viser._assignable_props_api.AssignablePropsBase)
+    ]
+    assert len({type(h._impl.props) for h in handles}) >= 5  # sliders, buttons, nodes, ...
+    for h in handles:
+        assert h._prop_hints == typing.get_type_hints(type(h._impl.props))
+    by_class = {}
+    for h in handles:  # one dict per class of properties, not one per handle
+        assert by_class.setdefault(type(h._impl.props), h._prop_hints) is h._prop_hints
+
+
 def test_icons_come_from_one_read_of_visers_archive_with_visers_text(make_session, monkeypatch):
     """viser's own icon reader re-opens its archive past 32 icons; the app's cache gives the
     same SVG text and opens the archive at most once, however many sessions are built."""
