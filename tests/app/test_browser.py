@@ -399,9 +399,10 @@ def test_every_mode_shows_one_row_of_tabs_and_its_first_control_without_scrollin
         page.set_viewport_size(VIEWPORT)
 
 
-def test_two_pages_are_independent_and_closing_frees_a_session(app, browser):
+def test_two_pages_are_independent_and_closing_frees_a_session(ui, app, browser):
+    page_b, b = ui  # the module's page, at rest
+    wait_for(lambda: readout(page_b, "Piston 1") == 2000.0, what="page B at rest")
     page_a, a = open_page(browser, app)
-    page_b, b = open_page(browser, app)
     assert a is not b
     a.state.set_pose(DEFAULT.reset_pose + [400.0, 0, 0, 0, 0, 0])
     a.state.change_construction("stroke", 1500.0)
@@ -412,7 +413,6 @@ def test_two_pages_are_independent_and_closing_frees_a_session(app, browser):
     page_a.close()
     wait_for(lambda: key not in app.sessions, what="the closed tab's session to go")
     assert a.closed and not b.closed
-    page_b.close()
 
 
 def test_the_demonstration_moves_the_platform_and_a_double_click_stops_it(ui):
