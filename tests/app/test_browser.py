@@ -376,15 +376,18 @@ LAYOUT = """(text) => {
 
 
 def mode_layout(page, mode: str) -> dict:
-    """:data:`LAYOUT` of ``mode`` once it is shown with its tabs on one row each."""
+    """:data:`LAYOUT` of ``mode`` once it is shown with its tabs on one row each and its
+    first control (or title) drawn."""
     tab = page.get_by_role("tab", name=mode, exact=True).first
     tab.click()
 
     def shown():
+        # The mode's contents may be drawn a moment after its tab is selected.
         found = page.evaluate(LAYOUT, mode == "Help")
-        return tab.get_attribute("aria-selected") == "true" and found["oneRow"] and found
+        ready = found["oneRow"] and found["first"] != "none"
+        return tab.get_attribute("aria-selected") == "true" and ready and found
 
-    return wait_for(shown, what=f"the {mode} mode on one row of tabs")
+    return wait_for(shown, what=f"the {mode} mode on one row of tabs, with its first control")
 
 
 @pytest.mark.parametrize("size", [(1400, 900), (1024, 768)])
