@@ -1,11 +1,13 @@
 """What only a browser shows of the Picture tab: the 3D view rendered by the page and
-downloaded as a PNG of the asked size, and an animation's GIF with the asked frames."""
+downloaded as a PNG of the asked size, and an animation's GIF with the asked frames.  The
+page's 3D view stays out of sight (see tests/browser.py): the page renders a picture on
+request whether the view is drawn on screen or not."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
-from browser import number_box, open_tab, scene_in_sight, set_number, wait_for
+from browser import number_box, open_tab, set_number, wait_for
 from PIL import Image
 
 from app.views.picture import AnimationView, PictureView
@@ -16,8 +18,7 @@ def ui(open_session):
     page, session, errors = open_session
     open_tab(page, "Data")
     open_tab(page, "Picture")
-    with scene_in_sight(page):
-        yield page, session
+    yield page, session
     assert errors == []
 
 
