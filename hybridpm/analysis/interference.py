@@ -36,6 +36,12 @@ def closest_parameters(b, c, f, a, e, inv_a, inv_e):
     s = b * f
     s -= c * e
     s /= den
+    return clamped_parameters(s, b, c, f, inv_a, inv_e)
+
+
+def clamped_parameters(s, b, c, f, inv_a, inv_e):
+    """:func:`closest_parameters` from ``s`` (an array, clipped in place), the parameter of
+    the closest point of the infinite lines on the first segment."""
     _unit_clip(s)
     t = b * s
     t += f
@@ -89,7 +95,15 @@ def segment_distance(p0, p1, q0, q1) -> np.ndarray:
     if np.any(a <= 0) or np.any(e <= 0):
         raise ValueError("segments must have positive length")
     b, c, f = (np.sum(u * w, axis=-1) for u, w in ((d1, d2), (d1, r), (d2, r)))
-    s, t = closest_parameters(b, c, f, a, e, 1.0 / a, 1.0 / e)
+    # s on the infinite lines from cross products: a e - b^2 = |d1 x d2|^2 and
+    # b f - c e = -(d2 x (d1 x d2)) . r, without the cancellation of the dot products for
+    # nearly parallel segments (whose closest points could then be off by their angle
+    # times their length).
+    n = np.cross(d1, d2)
+    den = np.sum(n * n, axis=-1)
+    num = -np.sum(np.cross(d2, n) * r, axis=-1)
+    s = np.divide(num, den, out=np.zeros_like(den), where=den > 0)
+    s, t = clamped_parameters(s, b, c, f, 1.0 / a, 1.0 / e)
     out = np.sqrt(_gap2(d1.T, d2.T, r.T, s, t))
     return out[0] if single else out
 

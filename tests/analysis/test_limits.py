@@ -5,7 +5,7 @@ import warnings
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from support import DEFAULT, IMIDAS, perturbed, zero_length_cases
 
@@ -34,6 +34,12 @@ def _brute_distance(p0, p1, q0, q1, n=401):
 
 @settings(max_examples=150, deadline=None)
 @given(points, points, points, points)
+@example(  # nearly parallel, touching at an end: found by hypothesis
+    p0=np.array([0.0, 0.0, 1e-08]),
+    p1=np.array([0.0, -2.0, 0.0]),
+    q0=np.array([0.0, 0.0, 1e-08]),
+    q1=np.array([0.0, -1.0, 0.0]),
+)
 def test_segment_distance_matches_dense_sampling(p0, p1, q0, q1):
     if np.linalg.norm(p1 - p0) < 1e-3 or np.linalg.norm(q1 - q0) < 1e-3:
         return
