@@ -47,12 +47,13 @@ def ui(open_session):
     assert errors == []
 
 
-def readout(page, label: str) -> float:
+def readout(page, label: str) -> float | None:
     """The number that the read-only readouts show for ``label`` ("Motor 2", "Piston 3"):
-    its entry in the Motors or Pistons line ("90.00, 97.04, 90.00 deg")."""
+    its entry in the Motors or Pistons line ("90.00, 97.04, 90.00 deg"); None while a new
+    page has not filled the line yet."""
     kind, k = label.split()
-    line = number_box(page, kind + "s").input_value()
-    return float(line.split()[int(k) - 1].rstrip(","))
+    entries = number_box(page, kind + "s").input_value().split()
+    return float(entries[int(k) - 1].rstrip(",")) if len(entries) >= int(k) else None
 
 
 def body(page) -> str:
@@ -407,6 +408,7 @@ def test_two_pages_are_independent_and_closing_frees_a_session(ui, app, browser)
     wait_for(lambda: readout(page_b, "Piston 1") == 2000.0, what="page B at rest")
     page_a, a = open_page(browser, app)
     assert a is not b
+    wait_for(lambda: readout(page_a, "Piston 1") == 2000.0, what="page A at rest")
     a.state.set_pose(DEFAULT.reset_pose + [400.0, 0, 0, 0, 0, 0])
     a.state.change_construction("stroke", 1500.0)
     assert b.state.pose[0] == 0.0 and b.state.design.stroke == 2000.0
