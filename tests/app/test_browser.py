@@ -29,6 +29,7 @@ from app.views.file import FileView
 from app.views.workspace import WorkspaceView
 from hybridpm import Design, inverse_kinematics
 from hybridpm.io.ikd import IKDError, format_ikd, parse_ikd, read_ikd, sample_rows
+from hybridpm.io.statecode import encode_state
 
 
 @pytest.fixture
@@ -325,9 +326,11 @@ def test_a_copied_link_opens_the_same_state_and_mode_in_a_second_page(ui, app, b
     open_tab(page, "Analyse")
     open_tab(page, "Dynamics")
     code = session.state.design, session.state.pose
+    # The link carries what the page's code box shows: the state's code once it has come.
+    shared = encode_state(*code, session.state.tool)
     wait_for(
-        lambda: page.evaluate("() => document.body.innerText.includes('Share code')"),
-        what="the share box",
+        lambda: number_box(page, "Share code").input_value() == shared,
+        what="the share box with the state's code",
     )
     page.get_by_role("button", name="Copy link", exact=True).click()
     link = wait_for(lambda: page.evaluate("() => window.hybridpmLastLink"), what="the link")
