@@ -104,18 +104,17 @@ def test_dragging_a_slider_and_typing_key_by_key_move_the_platform(ui):
     page.mouse.up()
     wait_for(lambda: session.state.pose[0] > 100.0, what="x to move")
 
-    def shown_and_expected():
+    def readouts_of_the_pose() -> bool:
         # The drag's last moves may still be landing: the readouts follow the state.
         shown = [readout(page, f"Piston {k}") for k in (1, 2, 3)]
-        return shown, list(np.round(inverse_kinematics(DEFAULT, session.state.pose)[3:], 2))
+        expected = np.round(inverse_kinematics(DEFAULT, session.state.pose)[3:], 2)
+        return (
+            shown != before
+            and None not in shown
+            and np.allclose(shown, expected, rtol=0, atol=1e-9)
+        )
 
-    wait_for(
-        lambda: (
-            shown_and_expected()[0] != before
-            and np.allclose(*shown_and_expected(), rtol=0, atol=1e-9)
-        ),
-        what="the readouts of the pose",
-    )
+    wait_for(readouts_of_the_pose, what="the readouts of the pose")
     # A construction box typed into at a human pace: only the finished value is applied.
     open_tab(page, "Construction")
     log_before = len(session.state.log)
