@@ -18,8 +18,8 @@ This module, the one place that touches viser's internals, adds:
   time a tab is added; one session of this app uses more icons than that, so building a tab's
   GUI took over a second.  The archive is now read once per process and each icon once.
 - :func:`prop_hints`, the type hints of a handle's properties, built once per class of
-  properties: viser builds them for every handle it makes, about half of the time a tab's
-  session takes to build its GUI (some 170 handles).
+  properties: viser builds them for every handle it makes (some 170 per session), about a
+  third of the time a tab's session took to build its GUI (250 ms, 180 ms without).
 - :func:`cast_assigned`, viser's cast of a value assigned to a handle's property, with the
   same results: viser's own builds its four array type hints anew on every assignment, most
   of the cost of an assignment, and a pose change makes dozens.

@@ -62,6 +62,9 @@ def group_of(item: pytest.Item) -> str:
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
     for item in items:
         item.add_marker(pytest.mark.xdist_group(group_of(item)))
+        if "local_engine" in getattr(item, "fixturenames", ()) and group_of(item) != "engine":
+            # Elsewhere the shared cluster could already be stopped (pytest_runtest_teardown).
+            raise pytest.UsageError(f"{item.nodeid} uses local_engine outside the engine group")
     rank = {group: k for k, group in enumerate(LONGEST)}
     items.sort(key=lambda item: rank.get(group_of(item), len(rank)))
 
