@@ -81,7 +81,11 @@ def status_text(run: Run) -> str:
         return "Starting the engine (dask workers; only the server's first run waits for this)."
     p = run.latest
     if p is None:
-        return "Preparing the search."
+        # The first evaluation on a machine compiles the kernels (hybridpm.optimize.warmup).
+        return (
+            "Preparing the search (the first search on a new machine also compiles the "
+            "evaluation kernels: about a minute, unless `hybridpm compile-kernels` ran)."
+        )
     best = (
         "; best so far: " + ", ".join(f"{n} {value_text(n, v)}" for n, v in p.best.items())
         if p.best

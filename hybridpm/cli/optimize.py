@@ -4,6 +4,7 @@ Prints the front (or the best design), with a progress bar on stderr; ``--out`` 
 front as CSV, a Pareto plot (PNG, matplotlib, imported only here) and every front design as
 an ``.ikd`` file holding its construction and its worst task pose, ready to open in the app.
 Exit code 1 when no design in the bounds satisfies the task, 2 for a malformed task.
+``hybridpm compile-kernels`` compiles the evaluation's kernels ahead (once per machine).
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ import csv
 import itertools
 import math
 import sys
+import time
 from pathlib import Path
 from typing import TextIO
 
@@ -22,6 +24,7 @@ from ..optimize import OBJECTIVES, load_task, optimize
 from ..optimize.check import DesignCheck
 from ..optimize.search import FrontDesign, OptimizationResult, SearchProgress
 from ..optimize.task import DESIGN_VARIABLES
+from ..optimize.warmup import compile_kernels
 from .common import UsageError, add_engine_arguments, emit
 
 EPILOG = (
@@ -80,6 +83,16 @@ def register(sub) -> None:
     )
     p.add_argument("--json", action="store_true")
     p.set_defaults(run=_run_optimize)
+    k = sub.add_parser(
+        "compile-kernels",
+        help="compile the optimiser's kernels once per machine (about a minute)",
+        description="Compile the compiled kernels of the design evaluation into numba's "
+        "cache beside the package, so that the first optimisation on this machine does not "
+        "wait for them (later runs load them in under a second).",
+        epilog="example:\n  hybridpm compile-kernels    # once, after installing",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    k.set_defaults(run=_run_compile)
 
 
 class SearchBar:
@@ -100,6 +113,13 @@ class SearchBar:
             f"{p.seconds_left:.0f} s left  {end}"
         )
         stream.flush()
+
+
+def _run_compile(args) -> int:
+    start = time.perf_counter()
+    compile_kernels()
+    print(f"the design evaluation's kernels are ready ({time.perf_counter() - start:.1f} s)")
+    return 0
 
 
 def _run_optimize(args) -> int:
