@@ -38,7 +38,6 @@ from functools import cached_property, lru_cache
 
 import numpy as np
 from scipy.special import ndtri
-from scipy.stats import qmc
 
 from ..engine import CancelToken, Engine, Progress
 from ..kinematics.jacobian import forward_jacobian
@@ -124,6 +123,10 @@ def tolerance_samples(
     The first ``count`` points of 2^m (the smallest power of two that holds them); a power
     of two keeps Sobol's balance.
     """
+    # scipy.stats takes about 0.6 s to import, a third of the CLI's start-up and a quarter
+    # of the app's; only this sampling needs it.
+    from scipy.stats import qmc
+
     tol = np.asarray(tolerances, dtype=float)
     _check_sampling(count, distribution)
     u = qmc.Sobol(tol.size, scramble=True, seed=seed).random_base2(

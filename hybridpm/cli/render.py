@@ -8,7 +8,6 @@ from pathlib import Path
 import numpy as np
 
 from ..io.ikd import IKDData, read_ikd
-from ..render.drawing import draw_poses
 from ..render.images import (
     MAX_ANIMATION_PIXELS,
     MAX_FPS,
@@ -117,6 +116,8 @@ def _run(args) -> int:
     duration = float(at[-1])
     if fps is None:
         fps = STILL_FPS if duration == 0 else min(max((frames - 1) / duration, MIN_FPS), MAX_FPS)
+    from ..render.drawing import draw_poses  # trimesh and matplotlib: slow to import
+
     images = draw_poses(
         design, data.platform_poses[index], width, height, [f"t = {t:.2f} s" for t in at]
     )
