@@ -9,7 +9,9 @@ in the thread that made the
 change, holding the session lock, inside one ``batch()`` (the app's atomic GUI update).
 
 Kinds of change: ``"design"`` (before the pose it moves), ``"pose"`` (every new pose;
-``source`` says who moved it), ``"settled"`` (the pose for the heavier analyses, at most
+``source`` says who moved it), ``"readout"`` (the pose for the GUI's sliders and readouts:
+with every change, but during a motion at most every :data:`READOUT_INTERVAL`, always
+ending on the latest), ``"settled"`` (the pose for the heavier analyses, at most
 every :data:`SETTLE_INTERVAL`, always ending on the latest), ``"load"`` (the mass
 properties), ``"stiffness"`` (the actuator stiffnesses), ``"workspace"`` (a computed
 workspace to share), ``"log"``, ``"notice"`` (a message for a notification), ``"recording"``,
@@ -66,6 +68,10 @@ from .stiffness import StiffnessInputs, readout_of
 #: its time on the motions' frames and the users' changes first.
 SETTLE_INTERVAL = 0.1
 MOTION_SETTLE_INTERVAL = 0.25
+#: Seconds between two "readout" changes while a motion plays the pose: the 3D view moves
+#: with every frame, while each slider or readout a browser redraws costs it milliseconds
+#: (a demonstration's six pose sliders at 30 frames a second kept a core of a browser busy).
+READOUT_INTERVAL = 0.1
 #: The pose sources that are motions played by the server.
 MOTIONS = frozenset({"demo", "replay", "task", "simulation"})
 #: Lines kept in the log.
@@ -152,6 +158,9 @@ class SessionState:
         self.log: deque[str] = deque(maxlen=LOG_LINES)
         self._rng = np.random.default_rng(seed)
         self._settled = Coalescer(scheduler, self.owner, self._emit_settled, SETTLE_INTERVAL)
+        self._readouts = Coalescer(
+            scheduler, self.owner, lambda: self._emit("readout", "motion"), READOUT_INTERVAL
+        )
         self._demo: DemoMotion | None = None
         self.demo_player = Player(scheduler, self.owner, self._demo_frame, DEMO_RATE)
         self.replay: ReplayMotion | None = None
@@ -212,7 +221,8 @@ class SessionState:
             self._emit("settled")
 
     def settle(self) -> None:
-        """Bring the "settled" subscribers up to date now (in this thread)."""
+        """Bring the "readout" and "settled" subscribers up to date now (in this thread)."""
+        self._readouts.flush()
         self._settled.flush()
 
     # ------------------------------------------------------------ messages
@@ -284,8 +294,10 @@ class SessionState:
                 self._record()
             self._emit("pose", source)
             if source in MOTIONS:
+                self._readouts.request()
                 self._settled.request(MOTION_SETTLE_INTERVAL, background=True)
             else:
+                self._emit("readout", source)
                 self._settled.request()
 
     def reset_position(self) -> None:

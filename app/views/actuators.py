@@ -118,7 +118,7 @@ class ActuatorsView(View):
             name="assembly-modes",
         )
         self.on("design", lambda _: self._set_ranges())
-        self.on("pose", lambda _: self.follow())
+        self.on("readout", lambda _: self.follow())
 
     # ------------------------------------------------------------ live steps
     def move(self, k: int, value: float) -> bool:

@@ -66,7 +66,7 @@ class PoseView(View):
         self._click = self.bind.guarded(self._on_scene_click)
         self._clicks = False
         self.on("design", lambda _: self._set_ranges())
-        self.on("pose", lambda _: self.show())
+        self.on("readout", lambda _: self.show())
         self.on("tool", lambda _: self._show_tool())
         self.on("demo", lambda _: self._show_demo())
 

@@ -72,7 +72,7 @@ class ReadoutsView(View):
             self.bar = gui.add_progress_bar(0.0, color=GREEN)
             self.warning = gui.add_markdown("")
         self._near = ""
-        self.on("pose", lambda _: self.show())
+        self.on("readout", lambda _: self.show())
         self.on("tool", lambda _: self.show_tool())
         self.show(quietly=True)
 

@@ -183,6 +183,25 @@ def test_settled_changes_are_coalesced_and_end_on_the_latest_pose(state):
     assert settled[-1][0] == 0.0
 
 
+def test_readouts_follow_every_users_change_and_a_motion_ten_times_a_second(state):
+    shown = []
+    state.subscribe("readout", lambda c: shown.append((c.source, state.pose.copy())))
+    for x in (10.0, 20.0):  # a user's changes: each at once, in the change's own batch
+        state.set_pose(DEFAULT.reset_pose + [x, 0, 0, 0, 0, 0])
+        assert shown[-1][0] == "user" and shown[-1][1][0] == x
+    shown.clear()
+    assert state.start_demo()
+    wait_for(lambda: state.demo_player.frames >= 45, what="1.5 s of demonstration frames")
+    state.stop_demo("test")
+    frames = state.demo_player.frames
+    wait_for(lambda: np.array_equal(shown[-1][1], state.pose), what="the last frame shown")
+    assert {source for source, _ in shown} == {"motion"}
+    assert frames / 6 <= len(shown) <= frames / 2  # every 0.1 s at 30 frames a second
+    state.set_pose(DEFAULT.reset_pose + [0, 30.0, 0, 0, 0, 0], source="replay")
+    state.settle()  # shown now, in this thread
+    assert shown[-1][1][1] == 30.0
+
+
 def test_the_recording_holds_every_applied_pose_in_core_units(state):
     clock = {"t": 10.0}
     state._clock = lambda: clock["t"]
