@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from functools import cached_property
@@ -52,6 +53,8 @@ class PoseState:
     near : str
         The kind of singularity the pose is at or near (inverse condition number below
         :data:`NEAR`), "" when it is not near one.
+    tracked : KnownPose or None
+        What the live step that reached the pose knew of it (see :meth:`of`), else None.
     """
 
     design: Design
@@ -63,12 +66,16 @@ class PoseState:
     inverse_condition: float
     kind: str
     near: str
+    tracked: KnownPose | None = None
 
     @classmethod
     def of(cls, design: Design, pose, actuators=None, known: KnownPose | None = None):
         """The state of ``pose`` (6,); ``actuators`` when known (e.g. from the forward
         kinematics of an actuator move), else its inverse kinematics; ``known`` (of
-        ``pose``, an actuator step's) gives the actuators, the Jacobians and the limits."""
+        ``pose``, an actuator step's) gives the actuators, the Jacobians and the limits, and
+        what the step found of it: its conditioning, and no singularity class at a margin
+        at least :data:`~hybridpm.kinematics.jacobian.SINGULARITY_TOL` (none then at that
+        tolerance either)."""
         pose = _frozen(pose)
         if known is not None:
             actuators = known.actuators
@@ -80,8 +87,14 @@ class PoseState:
                 jx, jq = constraint_jacobians(design, pose, q)
             else:
                 jx, jq = known.jx, known.jq
-            inverse_condition = float(conditioning_from(jx, jq, length)[0])
-        code = singularity_codes(jx[None], jq[None, :3], length, SINGULARITY_TOL)[0]
+            if known is not None and known.inverse_condition is not None:
+                inverse_condition = known.inverse_condition
+            else:
+                inverse_condition = float(conditioning_from(jx, jq, length)[0])
+        if known is not None and known.margin is not None and known.margin >= SINGULARITY_TOL:
+            code = 0
+        else:
+            code = singularity_codes(jx[None], jq[None, :3], length, SINGULARITY_TOL)[0]
         kind = SINGULARITY_CLASSES[code]
         near = kind if kind != "none" else ""
         if not near and inverse_condition < NEAR:
@@ -89,12 +102,21 @@ class PoseState:
         reach = None if known is None else known.reach
         if reach is None:
             reach = reachability(design, pose)
-        return cls(design, pose, q, reach, _frozen(jx), _frozen(jq), inverse_condition, kind, near)
+        jx, jq = _frozen(jx), _frozen(jq)
+        return cls(design, pose, q, reach, jx, jq, inverse_condition, kind, near, known)
 
     @property
     def known(self) -> KnownPose:
-        """The pose with its actuators, Jacobians and limits, for a live step from it."""
-        return KnownPose(self.pose, self.actuators, self.jx, self.jq, self.reach)
+        """The pose with its actuators, Jacobians, limits and conditioning (and the checks of
+        the live step that reached it), for a live step from it."""
+        if self.tracked is not None:
+            if self.tracked.reach is None:  # a step that did not check the limits
+                return dataclasses.replace(self.tracked, reach=self.reach)
+            return self.tracked
+        return KnownPose(
+            self.pose, self.actuators, self.jx, self.jq, self.reach,
+            inverse_condition=self.inverse_condition,
+        )  # fmt: skip
 
     @property
     def reachable(self) -> bool:

@@ -130,6 +130,12 @@ class KnownPose:
         The constraint Jacobians there (:func:`hybridpm.constraint_jacobians`).
     reach : Reachability or None
         Its limits (:func:`hybridpm.reachability`), None where they were not checked.
+    det_sign, margin : float or None
+        The sign of det J_x and the singularity margin the pose passed (the tracker's
+        checks of a pose it reached), None where not checked: a live step from the pose
+        then does not check it again.
+    inverse_condition : float or None
+        Its inverse condition number (:func:`hybridpm.conditioning`), None where not known.
     """
 
     pose: np.ndarray
@@ -137,6 +143,9 @@ class KnownPose:
     jx: np.ndarray
     jq: np.ndarray
     reach: Reachability | None
+    det_sign: float | None = None
+    margin: float | None = None
+    inverse_condition: float | None = None
 
 
 @dataclass(frozen=True)
@@ -243,11 +252,14 @@ def track_forward_kinematics(
     return _Tracker(design, margin, limits, locate_tol).run(path, start)[0]
 
 
-def _checked(design: Design, actuator_path, start_pose, margin, locate_tol):
-    """The validated path (M, 6) and start pose (6,), polished onto the path's start."""
+def _checked(design: Design, actuator_path, start_pose, margin, locate_tol, start=True):
+    """The validated path (M, 6) and start pose (6,), polished onto the path's start
+    (unless ``start`` is False: a start known to be the pose of the path's start)."""
     path = _validate_path(design, actuator_path)
     _check_tolerance("margin", margin, SINGULARITY_TOL, 1.0, upper_open=True)
     _check_tolerance("locate_tol", locate_tol, 0.0, 0.5, lower_open=True)
+    if not start:
+        return path, _single(start_pose, "start_pose")
     return path, _validate_start(design, path[0], start_pose)
 
 
@@ -275,8 +287,9 @@ def live_step(
         The current actuator values; by default the inverse kinematics of ``pose``.
     known : KnownPose, optional
         What the caller knows of ``pose`` (e.g. ``known`` of the step before): its
-        Jacobians and limits are then not computed again.  Its pose and actuators must be
-        ``pose`` and ``actuators``.
+        Jacobians and limits are then not computed again, nor its checks, and its
+        actuators are taken as those of the pose (not checked against its inverse
+        kinematics).  Its pose and actuators must be ``pose`` and ``actuators``.
     margin, limits, locate_tol
         As in :func:`track_forward_kinematics`; an event is located only roughly by
         default, since the platform stays at the start pose anyway.
@@ -293,12 +306,16 @@ def live_step(
         np.array_equal(known.pose, pose) and np.array_equal(known.actuators, current)
     ):
         raise ValueError("known must be of the start pose and its actuators")
-    path, start = _checked(design, np.stack([current, target]), pose, margin, locate_tol)
+    path, start = _checked(
+        design, np.stack([current, target]), pose, margin, locate_tol, known is None
+    )
     if not np.array_equal(start, pose):
         known = None  # the start was polished: what is known is of another pose
-    res, states = _Tracker(design, margin, limits, locate_tol).run(path, start, known)
+    tracker = _Tracker(design, margin, limits, locate_tol)
+    res, states = tracker.run(path, start, known)
     ok = res.reached
     shown = 1 if ok else 0
+    state = states[shown] if len(states) > shown else None
     return LiveStep(
         ok=ok,
         pose=res.poses[1].copy() if ok else pose,
@@ -309,16 +326,22 @@ def live_step(
         conditioning=float(res.conditioning[shown]),
         reached_pose=res.last_pose,
         reached_actuators=res.last_actuators,
-        known=_known(design, states[shown] if len(states) > shown else None, known, start, current),
+        known=_known(design, state, res.conditioning[shown], margin, known, start, current),
     )
 
 
-def _known(design: Design, state: _State | None, given, pose, actuators) -> KnownPose:
-    """The shown pose with what the tracker knows of it (``given``, the caller's
-    KnownPose of the start, for a start rejected at once); only a start rejected at once
-    without one has its Jacobians computed here."""
+def _known(
+    design: Design, state: _State | None, conditioning, margin, given, pose, actuators
+) -> KnownPose:
+    """The shown pose with what the tracker knows of it (its checks at ``margin``, its
+    ``conditioning``), or ``given``, the caller's KnownPose of the start, for a start
+    rejected at once; only a start rejected at once without one has its Jacobians
+    computed here."""
     if state is not None:
-        return KnownPose(state.pose, state.actuators, state.jx, state.jq, state.reach)
+        return KnownPose(
+            state.pose, state.actuators, state.jx, state.jq, state.reach,
+            state.det_sign, margin, float(conditioning),
+        )  # fmt: skip
     if given is not None:
         return given
     jx, jq = constraint_jacobians(design, pose, actuators)
@@ -427,17 +450,24 @@ class _Tracker:
             jx, jq = constraint_jacobians(self.design, pose, q)
         else:
             jx, jq = known.jx, known.jq
-        det_sign = float(np.sign(np.linalg.det(jx)))
+        # A pose the tracker passed at this margin or a wider one (classes only shrink
+        # as the margin does) passes again.
+        passed = known is not None and known.margin is not None and known.margin >= self.margin
+        if passed:
+            det_sign = known.det_sign
+        else:
+            det_sign = float(np.sign(np.linalg.det(jx)))
         if previous is not None and det_sign != previous.det_sign:
             return None, _crossed("first kind", "det J_x changes sign")
         flipped = np.flatnonzero(jq[:3] <= 0)
         if flipped.size:
             names = ", ".join(ACTUATOR_NAMES[k] for k in flipped)
             return None, _crossed("second kind", f"the leg of {names} passes its radial axis")
-        code = singularity_codes(jx[None], jq[None, :3], self.length, self.margin)[0]
-        cls = SINGULARITY_CLASSES[code]
-        if cls != "none":
-            return None, _met(cls, f"closer than the margin {self.margin:g}")
+        if not passed:
+            code = singularity_codes(jx[None], jq[None, :3], self.length, self.margin)[0]
+            cls = SINGULARITY_CLASSES[code]
+            if cls != "none":
+                return None, _met(cls, f"closer than the margin {self.margin:g}")
         reach = None if known is None else known.reach
         if self.limits:
             reach = reachability(self.design, pose) if reach is None else reach

@@ -80,7 +80,8 @@ def test_an_actuator_move_hands_its_actuators_in_instead_of_recomputing(state, m
 
 def test_an_actuator_step_hands_its_jacobians_and_limits_in(state, monkeypatch):
     calls = []
-    for name in ("inverse_kinematics", "constraint_jacobians", "reachability"):
+    spared = ("constraint_jacobians", "conditioning_from", "singularity_codes", "reachability")
+    for name in ("inverse_kinematics", *spared):
         original = getattr(pose_module, name)
         monkeypatch.setattr(
             pose_module, name, lambda *a, _f=original, _n=name: calls.append(_n) or _f(*a)
@@ -91,13 +92,34 @@ def test_an_actuator_step_hands_its_jacobians_and_limits_in(state, monkeypatch):
     state.set_pose(step.pose, known=step.known, source="actuators")
     assert calls == []
     ps, fresh = state.pose_state, PoseState.of(DEFAULT, step.pose, target)
-    assert calls == ["constraint_jacobians", "reachability"]  # what the step spared
+    assert calls == list(spared)  # what the step spared
     np.testing.assert_array_equal(ps.actuators, target)
     np.testing.assert_allclose(ps.jx, fresh.jx, rtol=1e-12, atol=1e-9)
     np.testing.assert_allclose(ps.jq, fresh.jq, rtol=1e-12)
     assert ps.inverse_condition == pytest.approx(fresh.inverse_condition, rel=1e-12)
     assert (ps.kind, ps.near, ps.reachable) == (fresh.kind, fresh.near, fresh.reachable)
     assert ps.known.reach is step.known.reach
+
+
+def test_a_chain_of_actuator_steps_gives_the_pose_states_of_their_poses(state):
+    # Each step hands its checks on to the next: what they spare must not change an answer.
+    rng = np.random.default_rng(11)
+    steps = 0
+    for _ in range(300):
+        start = state.pose_state
+        target = start.actuators.copy()
+        k = int(rng.integers(0, 6))
+        target[k] += math.radians(2.0) * rng.uniform(-1, 1) if k < 3 else rng.uniform(-20, 20)
+        step = live_step(DEFAULT, start.pose, target, actuators=start.actuators, known=start.known)
+        if not step.ok:
+            continue
+        steps += 1
+        state.set_pose(step.pose, known=step.known, source="actuators")
+        ps, fresh = state.pose_state, PoseState.of(DEFAULT, step.pose, target)
+        assert ps.inverse_condition == fresh.inverse_condition
+        assert (ps.kind, ps.near, ps.reachable) == (fresh.kind, fresh.near, fresh.reachable)
+        assert ps.known.det_sign == np.sign(np.linalg.det(fresh.jx))
+    assert steps > 200
 
 
 def test_the_forward_jacobian_is_computed_once_and_maps_actuator_rates_to_twists(state):
