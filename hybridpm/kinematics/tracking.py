@@ -252,13 +252,13 @@ def track_forward_kinematics(
     return _Tracker(design, margin, limits, locate_tol).run(path, start)[0]
 
 
-def _checked(design: Design, actuator_path, start_pose, margin, locate_tol, start=True):
+def _checked(design: Design, actuator_path, start_pose, margin, locate_tol, check_start=True):
     """The validated path (M, 6) and start pose (6,), polished onto the path's start
-    (unless ``start`` is False: a start known to be the pose of the path's start)."""
+    (unless ``check_start`` is False: a start known to be the pose of the path's start)."""
     path = _validate_path(design, actuator_path)
     _check_tolerance("margin", margin, SINGULARITY_TOL, 1.0, upper_open=True)
     _check_tolerance("locate_tol", locate_tol, 0.0, 0.5, lower_open=True)
-    if not start:
+    if not check_start:
         return path, _single(start_pose, "start_pose")
     return path, _validate_start(design, path[0], start_pose)
 
@@ -311,8 +311,7 @@ def live_step(
     )
     if not np.array_equal(start, pose):
         known = None  # the start was polished: what is known is of another pose
-    tracker = _Tracker(design, margin, limits, locate_tol)
-    res, states = tracker.run(path, start, known)
+    res, states = _Tracker(design, margin, limits, locate_tol).run(path, start, known)
     ok = res.reached
     shown = 1 if ok else 0
     state = states[shown] if len(states) > shown else None

@@ -17,6 +17,7 @@ from hybridpm import (
     inverse_kinematics,
     leg_joints,
     reachability,
+    singularity,
 )
 from hybridpm.kinematics import tracking
 from hybridpm.kinematics.jacobian import SINGULARITY_TOL
@@ -387,7 +388,11 @@ def test_live_steps_reach_slider_targets():
 def test_a_live_step_from_what_the_step_before_knows_is_the_same_without_its_start_work(
     monkeypatch,
 ):
-    counted = {"constraint_jacobians": 0, "reachability": 0}
+    # The start's work: its Jacobians, limits, singularity checks and (checking the start
+    # against its actuators) inverse kinematics.
+    counted = dict.fromkeys(
+        ("constraint_jacobians", "reachability", "singularity_codes", "inverse_kinematics"), 0
+    )
     for name in counted:
         original = getattr(tracking, name)
 
@@ -408,7 +413,7 @@ def test_a_live_step_from_what_the_step_before_knows_is_the_same_without_its_sta
         used = {name: counted[name] - before[name] for name in counted}
         before = dict(counted)
         chained = live_step(DEFAULT, step.pose, target, actuators=step.actuators, known=step.known)
-        # The start's Jacobians and limits come from the step before; the rest is the same.
+        # The start's come from the step before; the rest is the same.
         assert {name: counted[name] - before[name] for name in counted} == {
             name: n - 1 for name, n in used.items()
         }
@@ -422,6 +427,11 @@ def test_a_live_step_from_what_the_step_before_knows_is_the_same_without_its_sta
         np.testing.assert_array_equal(known.jx, jx)
         np.testing.assert_array_equal(known.jq, jq)
         assert known.reach.ok[0] and bool(reachability(DEFAULT, chained.pose).ok[0])
+        assert known.det_sign == np.sign(np.linalg.det(jx))
+        assert known.margin == tracking.SINGULARITY_MARGIN
+        assert singularity(DEFAULT, chained.pose, known.margin) == "none"
+        assert known.inverse_condition == chained.conditioning
+        assert chained.conditioning == pytest.approx(conditioning(DEFAULT, chained.pose)[0], 1e-12)
         step = chained
     with pytest.raises(ValueError, match="known must be of the start pose"):
         live_step(DEFAULT, DEFAULT.reset_pose, step.actuators, known=step.known)
