@@ -10,6 +10,7 @@ import numpy as np
 
 from hybridpm.model.units import pose_to_display
 from hybridpm.optimize import OBJECTIVES, FrontDesign, OptimizationResult, SearchProgress, Task
+from hybridpm.optimize.warmup import kernels_cached
 
 from .design_task import VARIABLE_LABELS
 
@@ -55,10 +56,13 @@ class Run:
     """One optimisation: its task and stop event, and what its background job has reported.
 
     ``phase`` is "queued" (``ahead`` runs before it), "starting" (the engine),
-    "running" (``latest`` progress, ``history`` of (evaluations, best values)).
+    "running" (``latest`` progress, ``history`` of (evaluations, best values));
+    ``kernels_cached``: whether its first evaluation finds the compiled kernels in numba's
+    cache (:func:`hybridpm.optimize.warmup.kernels_cached`) or compiles them.
     """
 
     task: Task
+    kernels_cached: bool = field(default_factory=kernels_cached)
     stop: threading.Event = field(default_factory=threading.Event)
     phase: str = "queued"
     ahead: int = 0
@@ -81,11 +85,12 @@ def status_text(run: Run) -> str:
         return "Starting the engine (dask workers; only the server's first run waits for this)."
     p = run.latest
     if p is None:
-        # The first evaluation on a machine compiles the kernels (hybridpm.optimize.warmup).
-        return (
-            "Preparing the search (the first search on a new machine also compiles the "
-            "evaluation kernels: about a minute, unless `hybridpm compile-kernels` ran)."
-        )
+        if not run.kernels_cached:
+            return (
+                "Preparing the search: compiling the evaluation kernels first (once per "
+                "machine, about a minute; `hybridpm compile-kernels` does it ahead)."
+            )
+        return "Preparing the search."
     best = (
         "; best so far: " + ", ".join(f"{n} {value_text(n, v)}" for n, v in p.best.items())
         if p.best

@@ -24,7 +24,7 @@ from ..optimize import OBJECTIVES, load_task, optimize
 from ..optimize.check import DesignCheck
 from ..optimize.search import FrontDesign, OptimizationResult, SearchProgress
 from ..optimize.task import DESIGN_VARIABLES
-from ..optimize.warmup import compile_kernels
+from ..optimize.warmup import compile_kernels, kernels_cached
 from .common import UsageError, add_engine_arguments, emit
 
 EPILOG = (
@@ -128,6 +128,12 @@ def _run_optimize(args) -> int:
         raise UsageError(f"--workers must be at least 1, got {args.workers}")
     if args.out and Path(args.out).exists() and not Path(args.out).is_dir():
         raise UsageError(f"--out {args.out} is a file, not a directory")
+    if not kernels_cached():
+        print(
+            "optimize: compiling the evaluation kernels first (once per machine, about a "
+            "minute; hybridpm compile-kernels does it ahead)",
+            file=sys.stderr,
+        )
     result = optimize(task, workers=args.workers, scheduler=args.scheduler, progress=SearchBar())
     lines = _report(result)
     payload = {**result.as_dict(), "written": []}

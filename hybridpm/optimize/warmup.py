@@ -13,6 +13,8 @@ cached code is the code a run loads.
 
 from __future__ import annotations
 
+import pickle
+
 import numpy as np
 
 from .batch import MEASURES, group_proofs, prepare
@@ -36,6 +38,15 @@ _TASK = {
     "variables": {"inner_radius": [500, 1500]},
     "objectives": ["footprint"],
 }
+
+
+def kernels_cached() -> bool:
+    """Whether numba's disk cache holds every kernel of the evaluation, fresh (else the
+    first evaluation in a process compiles them).  True when it cannot tell."""
+    try:
+        return all(kernel._cache._cache_file._load_index() for kernel in KERNELS)
+    except (AttributeError, OSError, EOFError, pickle.UnpicklingError):  # numba's internals
+        return True
 
 
 def compile_kernels() -> None:

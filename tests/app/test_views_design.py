@@ -23,6 +23,7 @@ from app.state.motions import TASK_POSE_SECONDS, TaskMotion
 from app.text import plain
 from app.views.construction import ConstructionView
 from app.views.design import DesignView
+from app.views.design_front import Run, status_text
 from hybridpm import conditioning
 from hybridpm.engine import Cancelled, Engine
 from hybridpm.optimize import load_task, optimize, task_from_poses
@@ -59,6 +60,13 @@ def open_smallest(view: DesignView) -> None:
 def same_front(a, b) -> None:
     assert [f.design for f in a.front] == [f.design for f in b.front]
     assert [f.objectives for f in a.front] == [f.objectives for f in b.front]
+
+
+def test_a_run_waiting_for_its_first_generation_says_whether_the_kernels_compile():
+    task = load_task(SMALLEST)
+    waiting = [Run(task, kernels_cached=cached, phase="running") for cached in (True, False)]
+    assert status_text(waiting[0]) == "Preparing the search."
+    assert "compiling the evaluation kernels first" in status_text(waiting[1])
 
 
 def test_a_run_through_the_view_gives_the_cores_front_and_reaches_100(session, shared, core):
