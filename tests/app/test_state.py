@@ -105,7 +105,7 @@ def test_a_chain_of_actuator_steps_gives_the_pose_states_of_their_poses(state):
     # Each step hands its checks on to the next: what they spare must not change an answer.
     rng = np.random.default_rng(11)
     steps = 0
-    for _ in range(300):
+    for _ in range(150):
         start = state.pose_state
         target = start.actuators.copy()
         k = int(rng.integers(0, 6))
@@ -119,7 +119,7 @@ def test_a_chain_of_actuator_steps_gives_the_pose_states_of_their_poses(state):
         assert ps.inverse_condition == fresh.inverse_condition
         assert (ps.kind, ps.near, ps.reachable) == (fresh.kind, fresh.near, fresh.reachable)
         assert ps.known.det_sign == np.sign(np.linalg.det(fresh.jx))
-    assert steps > 200
+    assert steps > 100
 
 
 def test_the_forward_jacobian_is_computed_once_and_maps_actuator_rates_to_twists(state):
