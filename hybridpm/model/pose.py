@@ -123,9 +123,12 @@ def rotation_angle(a, b) -> np.ndarray:
     """
     pa, single = as_batch(a, 6)
     pb, _ = as_batch(b, 6)
-    qa, qb = quaternion(pa), quaternion(pb)
+    # Both sets in one call: a live step measures two poses against two at a time.
+    q = quaternion(np.concatenate([pa, pb]))
+    qa, qb = q[: len(pa)], q[len(pa) :]
     # |qa - qb| = 2 sin(angle / 4) stays accurate for tiny angles, unlike arccos(qa . qb).
-    chord = np.minimum(np.linalg.norm(qa - qb, axis=1), np.linalg.norm(qa + qb, axis=1))
+    minus, plus = qa - qb, qa + qb
+    chord = np.sqrt(np.minimum(np.sum(minus * minus, axis=1), np.sum(plus * plus, axis=1)))
     angle = 4 * np.arcsin(np.clip(chord / 2, 0.0, 1.0))
     return angle[0] if single else angle
 
@@ -137,7 +140,8 @@ def pose_distance(a, b, length: float) -> np.ndarray:
     """
     pa, single = as_batch(a, 6)
     pb, _ = as_batch(b, 6)
-    out = np.linalg.norm(pa[:, :3] - pb[:, :3], axis=1) + length * rotation_angle(pa, pb)
+    shift = pa[:, :3] - pb[:, :3]
+    out = np.sqrt(np.sum(shift * shift, axis=1)) + length * rotation_angle(pa, pb)
     return out[0] if single else out
 
 
