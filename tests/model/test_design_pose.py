@@ -186,6 +186,24 @@ def test_pose_distance_resolves_tiny_rotations():
     assert pose_distance(a, a + [3e-9, 4e-9, 0, 0, 0, 0], 1.0) == pytest.approx(5e-9, rel=1e-9)
 
 
+@given(st.integers(0, 2**32 - 1), st.integers(1, 5))
+def test_batched_and_broadcast_pose_distances_are_those_of_the_rotation_matrices(seed, n):
+    from hybridpm.model.pose import pose_distance, rotation_angle
+
+    rng = np.random.default_rng(seed)
+    a, b = rng.uniform(-3, 3, (n, 6)), rng.uniform(-3, 3, (n, 6))
+    # The angle of R_a^T R_b from its trace (accurate away from 0 and pi).
+    relative = np.einsum("nji,njk->nik", rotation_matrix(a), rotation_matrix(b))
+    angle = np.arccos(np.clip((np.trace(relative, axis1=1, axis2=2) - 1) / 2, -1, 1))
+    np.testing.assert_allclose(rotation_angle(a, b), angle, atol=1e-7)
+    shift = np.linalg.norm(a[:, :3] - b[:, :3], axis=1)
+    np.testing.assert_allclose(pose_distance(a, b, 2.0), shift + 2.0 * angle, atol=1e-6)
+    # One pose (1, 6) against each of a batch, either way round.
+    one = [rotation_angle(a[0], row) for row in b]
+    np.testing.assert_array_equal(rotation_angle(a[:1], b), one)
+    np.testing.assert_array_equal(rotation_angle(b, a[:1]), one)
+
+
 @pytest.mark.parametrize("points", [1, 2, 4])
 def test_a_box_grid_is_every_triple_of_the_edge_points_x_slowest(points):
     center, size = np.array([10.0, -20.0, 1500.0]), np.array([100.0, 40.0, 0.0])
