@@ -91,7 +91,7 @@ class PoseState:
                 inverse_condition = known.inverse_condition
             else:
                 inverse_condition = float(conditioning_from(jx, jq, length)[0])
-        if known is not None and known.margin is not None and known.margin >= SINGULARITY_TOL:
+        if known is not None and known.passed(SINGULARITY_TOL):
             code = 0
         else:
             code = singularity_codes(jx[None], jq[None, :3], length, SINGULARITY_TOL)[0]

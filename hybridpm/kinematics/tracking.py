@@ -147,6 +147,11 @@ class KnownPose:
     margin: float | None = None
     inverse_condition: float | None = None
 
+    def passed(self, margin: float) -> bool:
+        """True when the pose was found free of every singularity class at ``margin`` or a
+        wider one: the classes only shrink as the margin does."""
+        return self.margin is not None and self.margin >= margin
+
 
 @dataclass(frozen=True)
 class LiveStep:
@@ -449,9 +454,7 @@ class _Tracker:
             jx, jq = constraint_jacobians(self.design, pose, q)
         else:
             jx, jq = known.jx, known.jq
-        # A pose the tracker passed at this margin or a wider one (classes only shrink
-        # as the margin does) passes again.
-        passed = known is not None and known.margin is not None and known.margin >= self.margin
+        passed = known is not None and known.passed(self.margin)
         if passed:
             det_sign = known.det_sign
         else:
