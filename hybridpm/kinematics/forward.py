@@ -366,7 +366,7 @@ def assembly_modes(
     while left.size:
         keep.append(left[0])
         near = pose_distance(result.pose[left], result.pose[left[0]], length) <= 1e-6 * length
-        left = left[~np.atleast_1d(near)]
+        left = left[~near]
     idx = np.array(keep, dtype=int)
     if idx.size:
         dist = pose_distance(result.pose[idx], np.broadcast_to(guess, (idx.size, 6)), length)
