@@ -10,6 +10,7 @@ import numpy as np
 
 from ..model.design import Design
 from ..model.pose import as_batch, rotation_matrix
+from ..model.vec3 import cross, dot
 
 #: The 15 unordered pairs (i, j), i < j, of 0-based leg indices.
 LEG_PAIRS = tuple((i, j) for i in range(6) for j in range(i + 1, 6))
@@ -99,9 +100,9 @@ def segment_distance(p0, p1, q0, q1) -> np.ndarray:
     # b f - c e = -(d2 x (d1 x d2)) . r, without the cancellation of the dot products for
     # nearly parallel segments (whose closest points could then be off by their angle
     # times their length).
-    n = np.cross(d1, d2)
-    den = np.sum(n * n, axis=-1)
-    num = -np.sum(np.cross(d2, n) * r, axis=-1)
+    n = cross(d1, d2)
+    den = dot(n, n)
+    num = -dot(cross(d2, n), r)
     s = np.divide(num, den, out=np.zeros_like(den), where=den > 0)
     s, t = clamped_parameters(s, b, c, f, 1.0 / a, 1.0 / e)
     out = np.sqrt(_gap2(d1.T, d2.T, r.T, s, t))

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .vec3 import dot
+
 
 def as_batch(values, width: int, name: str = "poses") -> tuple[np.ndarray, bool]:
     """Return ``values`` as a float array (N, width) and whether the input was a single row.
@@ -141,7 +143,7 @@ def pose_distance(a, b, length: float) -> np.ndarray:
     pa, single = as_batch(a, 6)
     pb, _ = as_batch(b, 6)
     shift = pa[:, :3] - pb[:, :3]
-    out = np.sqrt(np.sum(shift * shift, axis=1)) + length * rotation_angle(pa, pb)
+    out = np.sqrt(dot(shift, shift)) + length * rotation_angle(pa, pb)
     return out[0] if single else out
 
 
