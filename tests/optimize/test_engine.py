@@ -3,8 +3,10 @@ external one (a dask scheduler and two dask workers on 127.0.0.1, started here).
 
 from __future__ import annotations
 
+import math
 import os
 import shutil
+import signal
 import socket
 import subprocess
 import sys
@@ -15,7 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hybridpm.engine import TASKS_PER_WORKER, Cancelled, Engine
+from hybridpm.engine import Cancelled, Engine
 from hybridpm.optimize import load_task, optimize
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -47,7 +49,10 @@ def external():
     address = f"tcp://127.0.0.1:{port}"
     env = {
         **os.environ,
-        "PYTHONPATH": os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]),
+        # This file's batch functions (_nap) too.
+        "PYTHONPATH": os.pathsep.join(
+            [str(ROOT), str(Path(__file__).parent), os.environ.get("PYTHONPATH", "")]
+        ),
     }
     quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL, "env": env}
     procs = [
@@ -94,18 +99,69 @@ def external():
             p.wait()
 
 
+def _nap(seconds: float) -> int:
+    """Sleep, then say which process did: a batch for the workers."""
+    time.sleep(seconds)
+    return os.getpid()
+
+
+def _touch(path: str, seconds: float = 0.2) -> None:
+    """A batch that leaves a trace, then takes a while."""
+    Path(path).touch()
+    time.sleep(seconds)
+
+
 @pytest.mark.parametrize("where", ["serial", "local"])
 def test_map_keeps_the_order_reports_progress_and_cancels(where, local):
     engine = Engine(workers=1) if where == "serial" else local
     calls = []
     batches = [[1] * 200_000, [2], [3] * 5]
     assert engine.map(sum, batches, progress=lambda d, t: calls.append((d, t))) == [200_000, 2, 15]
-    assert calls[-1] == (3, 3) and len(calls) == 3
+    # A report per batch serially, per run of batches on a cluster (one per worker thread).
+    assert calls[-1] == (3, 3) and len(calls) == (3 if where == "serial" else 2)
+    assert [d for d, _ in calls] == sorted(set(d for d, _ in calls))
     assert engine.map(pow, [2, 3], 2) == [4, 9]  # a shared argument
     stop = threading.Event()
     stop.set()
     with pytest.raises(Cancelled):
         engine.map(time.sleep, [0.5] * 4, cancel=stop)
+
+
+def test_the_functions_own_errors_come_back_as_raised(local):
+    with pytest.raises(ValueError, match="math domain error") as raised:
+        local.map(math.sqrt, [4.0, -1.0])
+    assert "raised on a dask worker" in "".join(raised.value.__notes__)
+    # An OSError of the function is its own, not a lost worker's: not sent again.
+    with pytest.raises(FileNotFoundError):
+        local.map(os.stat, ["/no/such/path"])
+    assert local.map(math.sqrt, [4.0, 9.0]) == [2.0, 3.0]
+
+
+def test_a_cancelled_map_skips_the_batches_not_begun(local, tmp_path):
+    paths = [str(tmp_path / str(k)) for k in range(20)]
+    stop = threading.Event()
+
+    def cancel_once_begun(*_):
+        while not any(Path(p).exists() for p in paths):
+            time.sleep(0.01)
+        stop.set()
+
+    threading.Thread(target=cancel_once_begun, daemon=True).start()
+    with pytest.raises(Cancelled):
+        local.map(_touch, paths, cancel=stop)
+    local.map(_nap, [0.0] * local.workers)  # queued behind the cancelled runs: they are over
+    begun = sum(Path(p).exists() for p in paths)
+    # Each worker thread had 10 batches: one or two begun before the cancellation came.
+    assert 1 <= begun <= 2 * local.workers
+
+
+def test_a_long_map_reports_the_batches_done_while_its_runs_go_on(local):
+    calls = []
+    naps = local.map(_nap, [0.25] * 12, progress=lambda d, t: calls.append((d, t)))
+    assert len(naps) == 12 and calls[-1] == (12, 12)
+    done = [d for d, _ in calls]
+    # Two runs of 1.5 s each, asked every PROGRESS_SECONDS: batches done within the runs.
+    assert done == sorted(set(done)) and any(d % 6 for d in done)
 
 
 def test_shared_arguments_are_sent_once_and_never_stale(local):
@@ -117,36 +173,27 @@ def test_shared_arguments_are_sent_once_and_never_stale(local):
         assert list(local.map(np.add, [0.0], np.full(2, float(k)))[0]) == [k, k]
 
 
-def test_many_batches_go_as_a_few_tasks_per_worker_in_order(local):
+def test_many_batches_go_as_one_run_per_worker_thread_in_order(local):
     calls = []
     squares = local.map(pow, list(range(40)), 2, progress=lambda d, t: calls.append((d, t)))
     assert squares == [k * k for k in range(40)]
-    # One report per task: at most TASKS_PER_WORKER per worker, counting batches.
-    assert len(calls) <= TASKS_PER_WORKER * local.workers and calls[-1] == (40, 40)
+    assert len(calls) == local.workers and calls[-1] == (40, 40)
     assert [d for d, _ in calls] == sorted(d for d, _ in calls)
     assert local.map(pow, [], 2) == []
 
 
-def _scheduled(dask_scheduler) -> tuple[int, int]:
-    """Tasks waiting on the scheduler, and tasks handed to workers."""
-    handed = sum(len(ws.processing) for ws in dask_scheduler.workers.values())
-    return len(dask_scheduler.queued), handed
+def _tasks(dask_scheduler) -> int:
+    return len(dask_scheduler.tasks)
 
 
-def test_a_local_cluster_hands_every_task_to_a_worker_at_once(local):
-    # Handed one at a time, a worker would wait a round trip for each next task.
-    tasks = TASKS_PER_WORKER * local.workers  # one batch each
-    running = threading.Thread(target=local.map, args=(time.sleep, [0.4] * tasks))
-    running.start()
-    try:
-        seen = []
-        deadline = time.monotonic() + 10
-        while time.monotonic() < deadline and (not seen or seen[-1][1] < tasks):
-            seen.append(local._client.run_on_scheduler(_scheduled))
-            time.sleep(0.02)
-        assert seen[-1] == (0, tasks)
-    finally:
-        running.join()
+def test_every_map_uses_every_worker_without_tasks_on_the_scheduler(local):
+    # Tasks of one kind were handed to one worker in runs: after a few maps, every one.
+    client = local._client
+    local.map(_nap, [0.0])
+    tasks = client.run_on_scheduler(_tasks)  # the runners
+    for _ in range(10):
+        assert len(set(local.map(_nap, [0.01] * 8))) == local.workers == 2
+    assert client.run_on_scheduler(_tasks) == tasks == local.workers
 
 
 def _http_addresses(dask_scheduler) -> list:
@@ -186,3 +233,17 @@ def test_the_same_seed_gives_the_same_front_serially_locally_and_on_an_external_
     np.testing.assert_array_equal(_front(serial), _front(on_external))
     assert serial.evaluations == on_local.evaluations == on_external.evaluations
     assert sys.modules["hybridpm"].__file__.startswith(str(ROOT))
+
+
+def test_a_run_whose_worker_is_lost_goes_to_another_worker(external):
+    # Last of the file: one of the external cluster's two workers is killed for good.
+    first = external.map(_nap, [0.0] * external.workers)  # a pid per worker, in the runs' order
+    done = []
+    running = threading.Thread(target=lambda: done.append(external.map(_nap, [0.3] * 8)))
+    running.start()
+    time.sleep(0.5)  # both runs begun
+    os.kill(first[0], signal.SIGKILL)
+    running.join(timeout=60)
+    # The killed worker's run was done again by the other; its own run was not disturbed.
+    assert done and done[0] == [first[1]] * 8
+    assert external.map(_nap, [0.0] * 4) == [first[1]] * 4 and external.workers == 1
