@@ -84,13 +84,23 @@ def test_a_cancelled_or_failing_call_does_not_stop_the_others(scheduler):
     assert done.wait(5)
 
 
-def test_a_coalescer_calls_at_a_modest_rate_and_ends_on_the_last_request(scheduler):
+def test_a_coalescer_calls_at_a_modest_rate_and_ends_on_the_last_request():
     calls, seen, state = [], [], {"value": 0}
     lock = threading.RLock()
+    # The spacing is checked on the coalescer's own clock: the reading it takes on the timer
+    # thread just before each call.  A time taken inside the call can come later by however
+    # long the thread waits for the GIL or a core in between (more than 2 ms under load).
+    read = threading.local()
+
+    def clock() -> float:
+        read.last = time.monotonic()
+        return read.last
+
+    scheduler = Scheduler(clock)
 
     def update():
         assert lock._is_owned()  # runs holding the owner's lock
-        calls.append(time.monotonic())
+        calls.append(read.last)
         seen.append(state["value"])
 
     coalescer = Coalescer(scheduler, Owner(lock, lambda: False), update, 0.05)
@@ -101,8 +111,9 @@ def test_a_coalescer_calls_at_a_modest_rate_and_ends_on_the_last_request(schedul
         time.sleep(0.001)
     elapsed = time.monotonic() - start
     wait_for(lambda: seen and seen[-1] == 199, timeout=5.0, what="the trailing update")
+    scheduler.stop()
     assert len(calls) <= 2 + elapsed / 0.05
-    assert all(b - a >= 0.05 - 2e-3 for a, b in zip(calls, calls[1:], strict=False))
+    assert all(b >= a + 0.05 for a, b in zip(calls, calls[1:], strict=False))
     with pytest.raises(ValueError, match="interval must be positive"):
         Coalescer(scheduler, owner(), update, 0.0)
 
