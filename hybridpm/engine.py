@@ -281,6 +281,13 @@ class Engine:
         -------
         list
             The results in the order of ``batches``.
+
+        Raises
+        ------
+        Cancelled
+            When ``cancel`` was set.
+        ConnectionError
+            When the cluster has no workers (for ``timeout`` seconds) or loses them all.
         """
         batches = list(batches)
         total = len(batches)
@@ -336,7 +343,10 @@ class Engine:
                     # The run goes to a worker that holds the shared arguments now.
                     tries[i] += 1
                     if tries[i] > RESENDS:
-                        raise RuntimeError(f"a run of batches failed {tries[i]} times") from error
+                        raise ConnectionError(
+                            f"a run of batches failed {tries[i]} times on the cluster at "
+                            f"{self.address}: {error or 'its workers started afresh'}"
+                        ) from error
                     self._forget(placed[i], lost=error is not None)
                     workers = self._ready(keys)
                     send(i, workers[i % len(workers)])
@@ -385,7 +395,7 @@ class Engine:
             try:
                 client.wait_for_workers(1, timeout=self._timeout)
             except TimeoutError:
-                raise RuntimeError(
+                raise ConnectionError(
                     f"the cluster at {self.address} has had no workers for {self._timeout:g} s"
                 ) from None
             threads = client.nthreads()
@@ -395,7 +405,7 @@ class Engine:
         self._lost &= set(threads)
         new = [a for a in sorted(threads) if a not in self._workers and a not in self._lost]
         if not new and not self._workers:
-            raise RuntimeError(f"every worker of the cluster at {self.address} was lost")
+            raise ConnectionError(f"every worker of the cluster at {self.address} was lost")
         if new:
             futures = [
                 client.submit(_Runner, workers=a, allow_other_workers=False, actor=True, pure=False)

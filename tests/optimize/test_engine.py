@@ -236,7 +236,7 @@ def test_the_same_seed_gives_the_same_front_serially_locally_and_on_an_external_
 
 
 def test_a_run_whose_worker_is_lost_goes_to_another_worker(external):
-    # Last of the file: one of the external cluster's two workers is killed for good.
+    # Last of the file: the external cluster's workers are killed for good.
     first = external.map(_nap, [0.0] * external.workers)  # a pid per worker, in the runs' order
     done = []
     running = threading.Thread(target=lambda: done.append(external.map(_nap, [0.3] * 8)))
@@ -247,3 +247,6 @@ def test_a_run_whose_worker_is_lost_goes_to_another_worker(external):
     # The killed worker's run was done again by the other; its own run was not disturbed.
     assert done and done[0] == [first[1]] * 8
     assert external.map(_nap, [0.0] * 4) == [first[1]] * 4 and external.workers == 1
+    os.kill(first[1], signal.SIGKILL)  # and then the other: an error, not a wait for ever
+    with pytest.raises(ConnectionError, match="was lost|has had no workers"):
+        external.map(_nap, [0.0] * 2)
