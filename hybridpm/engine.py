@@ -177,7 +177,8 @@ class Engine:
         Address of an existing scheduler (``tcp://host:port``) to connect to instead;
         not together with ``workers``.
     timeout : float
-        Seconds to wait for the cluster to start or the scheduler to answer.
+        Seconds to wait for the cluster to start, the scheduler to answer, or a map on a
+        cluster without workers for one to join.
 
     Use it as a context manager, or call :meth:`close`: a local cluster stops with it,
     an external one is only disconnected.  One map at a time: threads that share an
