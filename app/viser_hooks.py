@@ -39,6 +39,9 @@ This module, the one place that touches viser's internals, adds:
 
 The two guards are installed per server: :func:`serving` hands them to the next viser server
 that starts listening.
+
+Over 400 lines on purpose: every reach into viser's internals is here, so that a new viser
+is checked against this one module (and tests/app/test_viser_hooks.py).
 """
 
 from __future__ import annotations

@@ -27,6 +27,10 @@ chain of dependent operations and the CPU mostly waits.
   J diag(1/k) J^T, whose translational block is the inverse of the translational stiffness
   (the Schur complement of :mod:`hybridpm.analysis.compliance`): the weakest stiffness is
   1 / its largest eigenvalue, the accuracy covariance with sigma^2 = 1/k.
+
+Over 400 lines: every measure comes from the same H and Q of a pair, in the same scratch
+matrices, in kernels that call one another; split across modules they would pass them
+around between compiled units or compute them again.
 """
 
 from __future__ import annotations
