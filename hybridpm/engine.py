@@ -57,6 +57,10 @@ SHARED_KEPT = 4
 #: Seconds between two questions to the workers how far their runs are, for a map's
 #: progress (only while a map with a progress callback runs longer than that).
 PROGRESS_SECONDS = 0.5
+#: Seconds a list of the cluster's workers is used before it is asked for again (a round
+#: trip to the scheduler, about 2 ms, where a generation's map takes some 10 ms more): a
+#: worker that joins takes part from the next map after that.
+WORKERS_SECONDS = 1.0
 #: Times a run of batches is sent again after its worker was lost, at most.
 RESENDS = 3
 #: Cancelled maps a runner remembers (it skips their batches not yet begun).
@@ -194,6 +198,7 @@ class Engine:
         self._shared: dict = {}  # id -> (object, its key on the workers), newest last
         self._workers: dict[str, _Worker] = {}
         self._lost: set[str] = set()  # workers lost that the scheduler still lists
+        self._listed = -float("inf")  # when the scheduler last listed the workers
         self._ids = itertools.count()
         self._timeout = timeout
         self.address: str | None = None
@@ -226,7 +231,15 @@ class Engine:
                 f"scheduler must be an address such as tcp://host:8786, got {scheduler!r}"
             )
         try:
-            self._client = Client(scheduler, timeout=timeout, set_as_default=False)
+            # The runners' calls go straight to a local cluster's workers (a third less time
+            # per map than through the scheduler); to an external cluster's through its
+            # scheduler, as dask does by default (the workers may be out of reach).
+            self._client = Client(
+                scheduler,
+                timeout=timeout,
+                set_as_default=False,
+                direct_to_workers=True if self._cluster is not None else None,
+            )
         except (OSError, TimeoutError) as exc:
             self.close()
             raise ValueError(f"cannot connect to the scheduler {scheduler}: {exc}") from None
@@ -349,7 +362,7 @@ class Engine:
                             f"{self.address}: {error or 'its workers started afresh'}"
                         ) from error
                     self._forget(placed[i], lost=error is not None)
-                    workers = self._ready(keys)
+                    workers = self._ready(keys, fresh=True)
                     send(i, workers[i % len(workers)])
                     continue
                 if isinstance(value, _Raised):
@@ -388,8 +401,26 @@ class Engine:
 
         self._client.loop.add_callback(wait)
 
-    def _ready(self, keys: list[str]) -> list[_Worker]:
-        """The cluster's workers, each with a runner that holds the shared ``keys``."""
+    def _ready(self, keys: list[str], fresh: bool = False) -> list[_Worker]:
+        """The cluster's workers, each with a runner that holds the shared ``keys``; the
+        list of workers is asked of the scheduler again when ``fresh`` or older than
+        :data:`WORKERS_SECONDS`."""
+        if fresh or not self._workers or time.monotonic() - self._listed > WORKERS_SECONDS:
+            self._list_workers()
+        kept = [key for _, key in self._shared.values()]
+        calls = [
+            (worker, key, worker.runner.keep(key, self._shared_value(key), kept))
+            for worker in self._workers.values()
+            for key in keys
+            if key not in worker.holds
+        ]
+        for worker, key, call in calls:
+            call.result()
+            worker.holds.add(key)
+        return sorted(self._workers.values(), key=lambda w: w.address)
+
+    def _list_workers(self) -> None:
+        """Runners for the workers that joined, none for those that left."""
         client = self._client
         threads = client.nthreads()
         if not threads:
@@ -416,17 +447,7 @@ class Engine:
                 runners = client.gather(futures)
             for address, future, runner in zip(new, futures, runners, strict=True):
                 self._workers[address] = _Worker(address, future, runner, threads[address])
-        kept = [key for _, key in self._shared.values()]
-        calls = [
-            (worker, key, worker.runner.keep(key, self._shared_value(key), kept))
-            for worker in self._workers.values()
-            for key in keys
-            if key not in worker.holds
-        ]
-        for worker, key, call in calls:
-            call.result()
-            worker.holds.add(key)
-        return sorted(self._workers.values(), key=lambda w: w.address)
+        self._listed = time.monotonic()
 
     def _forget(self, worker: _Worker, lost: bool) -> None:
         """Start ``worker`` afresh: without its runner if it was lost, else empty."""
