@@ -33,8 +33,11 @@ from .check import REQUIREMENTS, DesignCheck
 from .objectives import OBJECTIVES
 from .task import Task
 
-#: Designs per block sent to a worker (fixed, so that results do not depend on the engine;
-#: two blocks for the worked example's population of 48, one per worker).
+#: Designs per block sent to a worker, about: a generation goes in equal blocks, as many as
+#: a multiple of the engine's worker threads, so that each thread has as many designs (a
+#: population of 40 in blocks of 24 and 16 kept one of two workers idle for a third of
+#: the time).  The results do not depend on the blocks: each design is evaluated on its
+#: own (the fronts of one seed are compared across engines, whose blocks differ).
 BLOCK = 24
 #: Designs per block of the re-check of the returned designs (on the engine too).
 RECHECK_BLOCK = 4
@@ -270,6 +273,7 @@ class _Search:
         measures = [OBJECTIVES[n].fast for n in task.objectives if OBJECTIVES[n].fast]
         self.prepared = prepare(task, measures)
         self.total = task.population * task.generations
+        self.threads = engine.workers
         self.X, self.F, self.G = [], [], []
         self.evaluations = 0
         self.cancelled = False
@@ -310,13 +314,14 @@ class _Search:
             self.opt = algorithm.opt
 
     def _evaluate(self, X: np.ndarray, generation: int) -> tuple[np.ndarray, np.ndarray]:
-        blocks = [X[s : s + BLOCK] for s in range(0, len(X), BLOCK)]
+        runs = max(1, round(len(X) / (BLOCK * self.threads)))
+        blocks = np.array_split(X, max(1, min(runs * self.threads, len(X))))
         done = self.evaluations
 
-        def report(count: int, _total: int) -> None:
+        def report(count: int, total: int) -> None:
             if self.progress is None:
                 return
-            evaluated = done + min(count * BLOCK, len(X))
+            evaluated = done + round(count / total * len(X))
             elapsed = time.perf_counter() - self.start
             left = elapsed / max(evaluated, 1) * max(self.total - evaluated, 0)
             self.progress(

@@ -9,6 +9,7 @@ import pytest
 
 from hybridpm.analysis.compliance import min_stiffness
 from hybridpm.analysis.limits import check_limits
+from hybridpm.engine import Engine
 from hybridpm.kinematics.jacobian import conditioning
 from hybridpm.optimize import OBJECTIVES, DesignCheck, load_task, optimize
 from hybridpm.optimize.search import SearchProgress
@@ -128,3 +129,42 @@ def test_stiffness_as_an_objective_is_the_weakest_over_the_task():
     weakest = min_stiffness(found.design, task.poses, 4e8, 1e8, 1e-3)[0] * 1e-3
     assert found.objectives["stiffness"] == pytest.approx(weakest.min(), rel=1e-12)
     assert found.worst_poses["stiffness"] == int(np.argmin(weakest))
+
+
+class _Threads(Engine):
+    """A serial engine that says it has ``threads`` worker threads and keeps the sizes of
+    the blocks of every map."""
+
+    def __init__(self, threads: int):
+        super().__init__(workers=1)
+        self.threads, self.maps = threads, []
+
+    @property
+    def workers(self) -> int:
+        return self.threads
+
+    def map(self, fn, batches, *shared, **options):
+        self.maps.append([len(b) for b in batches])
+        return super().map(fn, batches, *shared, **options)
+
+
+@pytest.mark.parametrize(
+    ("threads", "population", "blocks"),
+    [(2, 40, [20, 20]), (2, 100, [25] * 4), (3, 40, [14, 13, 13])],
+)
+def test_a_generation_goes_in_equal_blocks_a_multiple_of_the_worker_threads(
+    threads, population, blocks
+):
+    task = load_task(
+        {**BEST_CONDITIONING, "search": {"population": population, "generations": 2, "seed": 3}}
+    )
+    engine = _Threads(threads)
+    result = optimize(task, engine=engine)
+    assert engine.maps[0] == blocks  # the first generation
+    # The blocks do not change the results: the same front as the serial engine's (whose
+    # blocks differ from three threads').
+    reference = optimize(task, workers=1)
+    front = [(f.design.inner_radius, f.design.outer_radius, f.objectives) for f in result.front]
+    assert front == [
+        (f.design.inner_radius, f.design.outer_radius, f.objectives) for f in reference.front
+    ]
