@@ -415,7 +415,11 @@ class Engine:
             if key not in worker.holds
         ]
         for worker, key, call in calls:
-            call.result()
+            try:
+                call.result()
+            except Exception:  # lost since it was listed: ask for the list again
+                self._forget(worker, lost=True)
+                return self._ready(keys, fresh=True)
             worker.holds.add(key)
         return sorted(self._workers.values(), key=lambda w: w.address)
 

@@ -247,6 +247,8 @@ def test_a_run_whose_worker_is_lost_goes_to_another_worker(external):
     # The killed worker's run was done again by the other; its own run was not disturbed.
     assert done and done[0] == [first[1]] * 8
     assert external.map(_nap, [0.0] * 4) == [first[1]] * 4 and external.workers == 1
-    os.kill(first[1], signal.SIGKILL)  # and then the other: an error, not a wait for ever
+    # Then the other, between two maps: the next map, which has a new shared argument to
+    # send it first, ends with an error, not a wait for ever.
+    os.kill(first[1], signal.SIGKILL)
     with pytest.raises(ConnectionError, match="was lost|has had no workers"):
-        external.map(_nap, [0.0] * 2)
+        external.map(np.add, [1.0, 2.0], np.arange(2.0))
