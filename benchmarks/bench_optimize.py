@@ -9,7 +9,7 @@ functions (:class:`hybridpm.optimize.DesignCheck`), design by design.  The first
 evaluation in a process compiles the numba kernels or loads them from numba's on-disk
 cache; both are measured in fresh processes (the compilation with an empty cache
 directory).  The serial engine and the local cluster of 2 workers take turns, pass by
-pass.
+pass, and a map of two trivial batches gives the engine's own cost per map.
 
 ``--against REV`` also measures the batch evaluation of the code of revision REV (``git
 archive`` into a temporary directory; its kernels compile there once): two processes,
@@ -194,6 +194,8 @@ def main() -> None:
             for workers, engine in ((1, serial), (2, cluster)):
                 t = best_of(lambda e=engine: e.map(evaluate_block, blocks, prepared), 1)
                 best[workers] = min(best[workers], t)
+        # What a map costs beyond its batches: two trivial ones, one per worker.
+        trivial = sorted(best_of(lambda: cluster.map(pow, [1, 2], 2), 1) for _ in range(50))
     rates = {workers: DESIGNS / t for workers, t in best.items()}
     for workers, rate in rates.items():
         kind = "serial" if workers == 1 else "local cluster"
@@ -203,6 +205,10 @@ def main() -> None:
             f"{rate:,.0f} designs/s ({verdict} {TARGET_RATE:,})"
         )
     print(f"speed-up from 1 to 2 workers: x{rates[2] / rates[1]:.2f}")
+    print(
+        f"a map's own cost on the local cluster (two trivial batches): median "
+        f"{trivial[25] * 1e3:.1f} ms, best {trivial[0] * 1e3:.1f} ms"
+    )
     example = load_task(EXAMPLE)
     start = time.perf_counter()
     result = optimize(example)
