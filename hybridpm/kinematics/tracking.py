@@ -15,7 +15,7 @@ and stops at the first event, located by bisection to within ``locate_tol`` of a
 segment.  Between samples the actuator path is taken as a straight line (motor angles
 along the shorter way round).
 
-One module of about 550 lines: the predictor, the corrector, the event tests and their
+One module of about 600 lines: the predictor, the corrector, the event tests and their
 location by bisection are one algorithm sharing the tracker's state.
 """
 

@@ -1,4 +1,5 @@
-"""Workspaces, yaw and tilt ranges, accuracy, the Stewart counterpart, design study, CLI."""
+"""Workspaces, yaw and tilt ranges, accuracy, the Stewart counterpart, design study, CLI.  Over
+400 lines: its tests share workspaces and tilt ranges computed once for the module."""
 
 import csv
 import json

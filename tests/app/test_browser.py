@@ -1,6 +1,7 @@
 """What only a browser shows: the page and its 3D scene, sliders dragged and boxes typed into
 key by key, downloads, uploads, the demonstration stopped by a double-click, one session per
-tab.  Headless Chromium driven by Playwright; the views' logic is tested without a browser."""
+tab.  Headless Chromium driven by Playwright; the views' logic is tested without a browser.
+One file of about 500 lines: its tests share one page (opening one costs seconds here)."""
 
 from __future__ import annotations
 

@@ -9,6 +9,7 @@ import math
 import numpy as np
 import pytest
 from scenes import ball_centres, rod_ends
+from sessions import typed
 from support import DEFAULT
 
 from app.views.construction import ConstructionView
@@ -28,12 +29,6 @@ from hybridpm.kinematics.trajectory import from_samples
 from hybridpm.model.pose import platform_anchors
 
 GRAVITY = 9.81
-
-
-def typed(session, handle, value) -> None:
-    """What a person typing ``value`` into a box ends with: the value, applied once settled."""
-    handle.value = value
-    session.binder.settle(handle)
 
 
 def test_slider_values_drive_the_readouts_and_the_scene(session):

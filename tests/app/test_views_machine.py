@@ -1,22 +1,18 @@
 """The built machine in the app without a browser, each feature against the core called
 directly: a design file opened and saved, the leg geometry table, radius changes on a
 general geometry, the scene drawn at a perturbed machine's points, the tool frame (pose
-sliders, pivot, keys, readouts, recordings, replays), trajectory CSVs checked and played,
-setpoints of every source, and the tolerance study; bad input named, the state kept."""
+sliders, pivot, keys, readouts, recordings, replays); bad input named, the state kept."""
 
 from __future__ import annotations
 
 import json
-import math
 
 import numpy as np
-import pytest
-from browser import wait_for
 from scenes import ball_centres, rod_ends
+from sessions import typed
 from support import DEFAULT, perturbed
 
 from app.text import plain
-from app.views import tolerance as tolerance_view
 from app.views.construction import RESET_NOTE, ConstructionView
 from app.views.file import FileView
 from app.views.geometry import MAX_BYTES, GeometryView
@@ -24,21 +20,9 @@ from app.views.pose import PoseView
 from app.views.readouts import ReadoutsView
 from app.views.replay import ReplayView
 from app.views.scene import BODIES, RODS, SceneView
-from app.views.tolerance import ToleranceView, shares_by_kind
 from app.views.tool import ToolView
-from app.views.trajectory import MAX_LINES, TrajectoryView
-from hybridpm.analysis.parameters import GeometryParameters
-from hybridpm.analysis.tolerance import tolerance_study, tolerance_vector
-from hybridpm.analysis.trajectory_check import check_trajectory
 from hybridpm.io.designfile import design_to_dict, format_design, parse_design
 from hybridpm.io.ikd import parse_ikd
-from hybridpm.io.trajectorycsv import (
-    format_setpoints,
-    format_trajectory_csv,
-    parse_trajectory_csv,
-)
-from hybridpm.kinematics.setpoints import setpoints
-from hybridpm.kinematics.trajectory import from_samples
 from hybridpm.model import meshes
 from hybridpm.model.legs import ACTUATOR_LEGS, MOTOR_LEGS
 from hybridpm.model.pose import platform_anchors
@@ -52,11 +36,6 @@ from hybridpm.model.toolframe import (
 MACHINE = perturbed(DEFAULT, 3)
 #: How closely a drawn point can match (mm): viser holds positions and vertices as float32.
 DRAWN = 1e-3
-
-
-def typed(session, handle, value) -> None:
-    handle.value = value
-    session.binder.settle(handle)
 
 
 def table_cells(markdown: str) -> list[list[str]]:
@@ -307,252 +286,3 @@ def test_a_recording_in_a_tool_frame_replays_to_the_same_platform_poses(session,
     state.seek(state.replay.duration)
     np.testing.assert_allclose(state.pose, platform[-1], atol=1e-9)
     np.testing.assert_allclose(state.command, commands[-1], atol=1e-9)
-
-
-# ---------------------------------------------------------------- trajectories and setpoints
-def ramp(n=41, top=3400.0):
-    """A trajectory CSV rising from the reset height to ``top`` (out of the piston range at
-    3000 mm) while turning: the file's bytes and its times (n,) and poses (n, 6) as the core
-    reads them."""
-    times = np.linspace(0.0, 2.0, n)
-    poses = np.zeros((n, 6))
-    poses[:, 0] = 100.0 * np.sin(times)
-    poses[:, 2] = np.linspace(2000.0, top, n)
-    poses[:, 5] = np.radians(10.0) * times
-    data = format_trajectory_csv(times, poses).encode()
-    return (*parse_trajectory_csv(data.decode()), data)
-
-
-def wait(job) -> None:
-    wait_for(lambda: not job.busy, timeout=30, what="the job")
-
-
-def test_an_imported_trajectory_is_checked_as_the_core_checks_it_and_plays(session, recorded):
-    state, view = session.state, session.view(TrajectoryView)
-    times, poses, data = ramp()
-    view.open_file("ramp.csv", data)
-    wait(view.job)
-    core = check_trajectory(DEFAULT, times, poses)
-    got = view.imported.check
-    assert not core.ok and (got.first_bad, got.time, got.reasons) == (
-        core.first_bad,
-        core.time,
-        core.reasons,
-    )
-    assert f"Check failed** at sample {core.first_bad + 1} of 41" in view.status.content
-    assert f"t = {core.time:.6g} s" in view.status.content
-    # With a tool, the file's poses are its commands: checked again at once.
-    tool = ToolFrame.from_display([0.0, 0.0, 200.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0])
-    state.set_tool(tool)
-    wait(view.job)
-    core = check_trajectory(DEFAULT, times, platform_from_commands(tool, poses))
-    assert view.imported.tool == tool and view.imported.check.first_bad == core.first_bad
-    # A bad file names its line and keeps the trajectory.
-    imported = view.imported
-    for content, where in (
-        (
-            b"time_s,x_mm,y_mm,z_mm,roll_deg,pitch_deg\n0,0,0,0,0,0\n",
-            "line 1: missing column 'yaw'",
-        ),
-        (data.replace(b"\n0.05,", b"\n0.05x,", 1), "line 3: column 1 is not a number"),
-        (
-            b"time_s,x_mm,y_mm,z_mm,roll_deg,pitch_deg,yaw_deg\n"
-            b"1,0,0,2000,0,0,0\n0,0,0,2000,0,0,0\n",
-            "line 3: time 0 s is before",
-        ),
-        (b"\xff", "line 1: not UTF-8 text"),
-        (b"\n" * (MAX_LINES + 1), f"{MAX_LINES + 2:,} lines; the app reads at most"),
-    ):
-        view.open_file("bad.csv", content)
-        wait(view.job)
-        title, text, color = recorded.notices[-1]
-        assert (title, color) == ("Invalid trajectory file", "red")
-        assert text.startswith(f"bad.csv: {where}"), text
-        assert text.endswith("the previous trajectory is kept")
-        assert view.imported is imported
-    # A good one passes, and plays on the mechanism as a replay of its platform poses.
-    times, poses, data = ramp(top=2300.0)
-    view.open_file("good.csv", data)
-    wait(view.job)
-    assert view.imported.check.ok and "**Check passed**" in view.status.content
-    assert view.play()
-    assert state.replay.name == "good.csv" and state.replay_playing
-    np.testing.assert_allclose(state.replay.poses, platform_from_commands(tool, poses), atol=1e-9)
-    assert "good\\.csv" in session.view(ReplayView).info.content
-    state.pause()
-
-
-def test_setpoints_of_every_source_are_the_cores(session, recorded):
-    state, view = session.state, session.view(TrajectoryView)
-    times, poses, csv = ramp(top=2300.0)
-    view.open_file("path one.csv", csv)
-    wait(view.job)
-
-    def exported(source, rate, velocities=False):
-        view.source.value, view.rate.value, view.velocities.value = source, rate, velocities
-        count = len(recorded.downloads)
-        assert view.export()
-        wait(view.export_job)
-        assert len(recorded.downloads) == count + 1, view.export_status.content
-        return recorded.downloads[-1]
-
-    name, data = exported("Imported trajectory", 50.0, velocities=True)
-    sp = setpoints(DEFAULT, from_samples(times, poses), 50.0)
-    assert name == "path_one-setpoints.csv"
-    assert data.decode() == format_setpoints(sp.times, sp.positions, sp.velocities)
-    # The recording in a tool frame: its commands, interpolated in that frame.
-    tool = ToolFrame.from_display([10.0, 0.0, 150.0, 0.0, 5.0, 0.0], [0.0, 0.0, 50.0])
-    state.set_tool(tool)
-    state.start_sampling()
-    for k in range(6):
-        state.set_command([10.0 * k, 0.0, 2100.0, 0.0, 0.0, math.radians(2.0 * k)])
-    state.stop_sampling()
-    name, data = exported("Recording", 20.0)
-    rec = state.recording
-    commands = commands_from_platform(tool, rec.poses)
-    sp = setpoints(DEFAULT, from_samples(rec.times, commands), 20.0, tool)
-    assert name == "recording-setpoints.csv"
-    assert data.decode() == format_setpoints(sp.times, sp.positions)
-    # The replay file, in its own tool frame.
-    session.view(ReplayView).load("rec.ikd", state.ikd_bytes())
-    name, data = exported("Replay file", 20.0)
-    file = state.replay.data
-    sp = setpoints(DEFAULT, from_samples(file.times - file.times[0], file.poses), 20.0, file.tool)
-    assert data.decode() == format_setpoints(sp.times, sp.positions)
-    # Setpoints that fail their check are not downloaded unless asked for.
-    state.set_tool(None)
-    times, poses, data = ramp()
-    view.open_file("high.csv", data)
-    wait(view.job)
-    view.source.value = "Imported trajectory"
-    count = len(recorded.downloads)
-    assert view.export()
-    wait(view.export_job)
-    assert len(recorded.downloads) == count and "fail their check" in view.export_status.content
-    view.anyway.value = True
-    exported("Imported trajectory", 20.0)
-    # Bad inputs are named.
-    view.rate.value = 0.0
-    assert not view.export() and "Rate must be a positive number" in state.log[-1]
-    view.rate.value = 1e7
-    assert not view.export() and "the app makes at most 1,000,000" in state.log[-1]
-
-
-# ---------------------------------------------------------------- tolerances
-def test_the_tolerance_study_is_the_cores_on_the_same_samples_and_refuses_bad_inputs(session):
-    state, view = session.state, session.view(ToleranceView)
-    state.set_design(MACHINE)
-    pose = np.array([50.0, -30.0, 1900.0, 0.05, 0.0, 0.1])
-    state.set_pose(pose)
-    for key, value in (("base", 0.05), ("platform", 0.04), ("motor_offset", 0.01)):
-        view.tolerances[key].value = value
-    view.tolerances["piston_offset"].value = 0.0
-    view.samples.value, view.distribution.value, view.seed.value = 2048, "uniform", 3
-    view.box.size.value, view.box.points.value = 100.0, 3
-    assert view.run()
-    wait(view.job)
-    # The task: a 3 x 3 x 3 grid 50 mm either side of the position, at its orientation.
-    grid = np.array([[a, b, c] for a in (-50, 0, 50) for b in (-50, 0, 50) for c in (-50, 0, 50)])
-    task = np.tile(pose, (27, 1))
-    task[:, :3] += grid
-    params = GeometryParameters(MACHINE)
-    tolerances = tolerance_vector(params, base=0.05, platform=0.04, motor_offset=math.radians(0.01))
-    core = tolerance_study(MACHINE, task, tolerances, 2048, distribution="uniform", seed=3)
-    result = view.result
-    for name in ("position_pct", "orientation_pct", "position_worst", "orientation_worst"):
-        np.testing.assert_allclose(getattr(result, name), getattr(core, name), rtol=1e-5)
-    assert [s["name"] for s in result.sensitivities] == [s["name"] for s in core.sensitivities]
-    np.testing.assert_allclose(
-        [s["position_share"] for s in result.sensitivities],
-        [s["position_share"] for s in core.sensitivities],
-        rtol=1e-9,
-        atol=1e-15,
-    )
-    text = view.results.content
-    assert f"position {core.position_pct:.4g} mm" in text
-    assert f"orientation {math.degrees(core.orientation_worst):.4g}°" in text
-    kinds = {k: p for k, p, _ in shares_by_kind(result)}
-    assert set(kinds) == {"Base points", "Platform anchors", "Motor offsets"}
-    assert max(kinds, key=kinds.get) == "Motor offsets"  # 0.01 deg on the zeros matters most
-    assert sum(kinds.values()) == pytest.approx(1.0)
-    refused_studies_keep_the_previous_results(session)
-    # With a tool, the errors are those of its tool centre point, over the recording.
-    tool = ToolFrame.from_display([0.0, 0.0, 400.0, 0.0, 0.0, 0.0], None)
-    state.set_tool(tool)
-    state.start_sampling()
-    for k in range(5):
-        state.set_pose(pose + [10.0 * k, 0.0, 0.0, 0.0, 0.0, 0.01 * k])
-    state.stop_sampling()
-    view.task.value = "Recording"
-    assert view.run()
-    wait(view.job)
-    core = tolerance_study(
-        MACHINE, state.recording.poses, tolerances, 2048, distribution="uniform", seed=3, tool=tool
-    )
-    np.testing.assert_allclose(view.result.position_pct, core.position_pct, rtol=1e-5)
-    assert "at the tool centre point" in view.results.content
-    assert not view.stale and "Done" in view.status.content
-    # Another tool frame or construction: the result stays, said to be out of date.
-    state.set_tool(None)
-    assert view.stale and "Out of date" in view.status.content
-    state.set_tool(tool)
-    state.change_construction("stroke", 2100.0)
-    assert view.stale and "Out of date" in view.status.content
-    state.set_tool(None)
-    # Cancelled, a study leaves the results as they were.
-    result = view.result
-    view.samples.value, view.box.points.value = 50_000, 10
-    view.task.value = "Workspace box"
-    assert view.run()
-    view.cancel()
-    assert not view.job.busy and view.result is result
-    assert "Cancelled" in view.status.content
-
-
-def refused_studies_keep_the_previous_results(session):
-    """Bad inputs, an empty recording or a task out of reach: named, nothing runs."""
-    state, view = session.state, session.view(ToleranceView)
-    result, pose = view.result, state.pose.copy()
-    shown = {key: box.value for key, box in view.tolerances.items()}
-    for box in view.tolerances.values():
-        box.value = 0.0
-    assert not view.run() and "give at least one that is above 0" in state.log[-1]
-    for key, box in view.tolerances.items():
-        box.value = shown[key]
-    for handle, value, why in (
-        (view.tolerances["base"], -0.1, "Base points (mm) must be a finite number >= 0"),
-        (view.samples, 200_000, "Samples must be a whole number in 1..100,000"),
-        (view.box.points, 11, "Points per axis must be a whole number in 1..10"),
-    ):
-        previous = handle.value
-        handle.value = value
-        assert not view.run() and why in state.log[-1], state.log[-1]
-        handle.value = previous
-    view.task.value = "Recording"
-    assert not view.run() and "the recording holds no samples" in state.log[-1]
-    view.task.value = "Workspace box"
-    state.set_pose([0.0, 0.0, 200.0, 0.0, 0.0, 0.0])  # far below the piston range
-    assert not view.run() and "no task pose is within the limits" in state.log[-1]
-    state.set_pose(pose)
-    assert view.result is result
-
-
-def test_a_large_tolerance_study_runs_on_the_shared_engine_with_the_same_result(
-    session, shared, monkeypatch
-):
-    state, view = session.state, session.view(ToleranceView)
-    view.tolerances["base"].value, view.tolerances["piston_offset"].value = 0.05, 0.0
-    view.samples.value, view.box.points.value = 512, 2
-    assert view.run()
-    wait(view.job)
-    local = view.result
-    assert shared.made == []  # a small study stays in this process
-    monkeypatch.setattr(tolerance_view, "LARGE_PAIRS", 1)
-    # Behind this turn the study waits in line: its status is read before it can finish.
-    with shared.engine.turn(lambda: False):
-        assert view.run() and "shared engine" in view.status.content
-    wait(view.job)
-    assert len(shared.made) == 1 and view.result is not local
-    for name in ("position_pct", "orientation_pct", "position_worst", "orientation_worst"):
-        assert getattr(view.result, name) == getattr(local, name)
-    assert "Tolerance study of a 200 mm box" in state.log[-1]

@@ -1,7 +1,8 @@
 """The Simulate mode without a browser: a run is the core's Simulation of the same inputs,
 with progress, cancellation and one simulation at a time; its playback shows the simulated
 platform and the commanded ghost at the times the player asks for (a clock moved by hand);
-the export loads in MuJoCo; bad input is refused with the core's message."""
+the export loads in MuJoCo; bad input is refused with the core's message.  Over 400 lines:
+the running, export and playback tests share the set-up helpers below."""
 
 from __future__ import annotations
 
@@ -12,6 +13,7 @@ import numpy as np
 import pytest
 from browser import FakeClock, wait_for
 from scipy.spatial.transform import Rotation
+from sessions import typed
 from support import DEFAULT, perturbed
 from viser.transforms import SO3
 
@@ -49,11 +51,6 @@ SERIES = (
 def press(button) -> None:
     """A click: viser runs a button's callbacks when its value is set."""
     button.value = True
-
-
-def typed(session, handle, value) -> None:
-    handle.value = value
-    session.binder.settle(handle)
 
 
 def set_up(panel, spec="circle:100:0.4", samples=81, **controls) -> None:

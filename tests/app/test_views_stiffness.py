@@ -12,6 +12,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 from browser import wait_for
+from sessions import typed
 from support import DEFAULT, first_kind_pose, random_poses
 from viser.transforms import SO3
 
@@ -40,12 +41,6 @@ MM = 1e-3
 #: A motor leg on its axis: roll -30 deg at z = 500 puts anchor 1 on motor 1's axis.
 SECOND_KIND = np.array([0.0, 400.0, 500.0, math.radians(-30.0), 0.0, 0.0])
 FAST = 24
-
-
-def typed(session, handle, value) -> None:
-    """A value typed into a box, applied once the typing pauses."""
-    handle.value = value
-    session.binder.settle(handle)
 
 
 def weight(platform: float = 100.0, payload: float = 0.0, offset=(0.0, 0.0, 0.0)):

@@ -1,4 +1,6 @@
-"""Path-tracking forward kinematics, the live slider step and the actuator sweeps."""
+"""Path-tracking forward kinematics, the live slider step and the actuator sweeps: the tests of
+:mod:`hybridpm.kinematics.tracking`, one algorithm in one module, so one file of about 600
+lines."""
 
 import math
 

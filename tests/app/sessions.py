@@ -1,0 +1,21 @@
+"""Helpers of the tests that drive a session's views without a browser."""
+
+from __future__ import annotations
+
+from browser import wait_for
+
+
+def typed(session, handle, value) -> None:
+    """A value typed into a box, applied once the typing pauses."""
+    handle.value = value
+    session.binder.settle(handle)
+
+
+def last_log(session) -> str:
+    """The session's latest log line."""
+    return session.state.log[-1]
+
+
+def wait(job, timeout: float = 30.0) -> None:
+    """Until a view's background job is done."""
+    wait_for(lambda: not job.busy, timeout=timeout, what="the job")
