@@ -119,7 +119,8 @@ class _Runner:
 
     async def done(self, map_id: int) -> dict[int, int]:
         """Batches done so far by each run of map ``map_id`` still running here."""
-        return {run: count for (m, run), count in self._done.items() if m == map_id}
+        # A copy first: the runs' threads add and remove entries meanwhile.
+        return {run: count for (m, run), count in list(self._done.items()) if m == map_id}
 
     async def run(self, map_id: int, run: int, fn: Callable, batches: Sequence, keys: list[str]):
         """``[fn(batch, *shared) ...]``, a :class:`_Raised` or :data:`_FORGOTTEN`."""
