@@ -24,10 +24,8 @@ from hybridpm.io.designfile import read_design
 from hybridpm.model.design import Design
 from hybridpm.model.units import pose_from_display, pose_to_display
 
-from .server import MAX_SESSIONS, HybridApp
-from .session import DEFAULT_DESIGN
+from .defaults import DEFAULT_DESIGN, LOOPBACK_HOSTS, MAX_SESSIONS
 from .state.pose import pose_ranges
-from .viser_hooks import LOOPBACK_HOSTS
 
 #: Seconds the server may take to listen once the address is known to be free.
 START_TIMEOUT = 30.0
@@ -89,6 +87,9 @@ def start(host: str, port: int, **options):
         it forever, or move to the next port).
     """
     check_address(host, port)
+    # Loaded only now: a refused start is told at once, not after the seconds this takes.
+    from .server import HybridApp
+
     made: dict = {}
 
     def make() -> None:

@@ -12,8 +12,9 @@ import viser
 from hybridpm import Design
 
 from . import viser_hooks
+from .defaults import DEFAULT_DESIGN, MAX_SESSIONS
 from .jobs import Scheduler
-from .session import DEFAULT_DESIGN, Session
+from .session import Session
 from .shared import Shared
 from .surface import Surface
 from .text import plain
@@ -22,9 +23,6 @@ from .views.replay import MAX_BYTES
 # A frame of a tab that has just closed, sent before its session closes: nothing is lost.
 warnings.filterwarnings("ignore", message="Queued a .* on a closed connection")
 
-#: Sessions one server holds at most unless told otherwise (each costs about 20 MB and a
-#: share of two cores).
-MAX_SESSIONS = 24
 #: Bytes of uploads in flight per tab and across the server (a file is at most MAX_BYTES).
 MAX_UPLOADS_PER_CLIENT = MAX_BYTES
 MAX_UPLOADS_TOTAL = 4 * MAX_BYTES

@@ -6,14 +6,12 @@ from hybridpm.model.design import Design
 
 from . import layout, viser_hooks
 from .binding import Binder
+from .defaults import DEFAULT_DESIGN
 from .jobs import Scheduler
 from .shared import Shared
 from .state.session import SessionState
 from .surface import Surface
 from .views.base import Context, View
-
-#: The construction every new session starts with (the thesis's default design, mm).
-DEFAULT_DESIGN = Design(1000.0, 1500.0, 2000.0)
 
 
 class Session:

@@ -78,12 +78,12 @@ import websockets.asyncio.server as _ws_server
 from websockets.datastructures import Headers
 from websockets.http11 import Response
 
+from .defaults import LOOPBACK_HOSTS
+
 #: The app's own script, added to the page (keyboard shortcuts and page helpers).
 CLIENT_SCRIPT = (Path(__file__).parent / "client.js").read_text(encoding="utf-8")
 #: Name of the cookie that carries the token after the first request.
 TOKEN_COOKIE = "hybridpm_token"
-#: Hosts that are this machine.
-LOOPBACK_HOSTS = frozenset({"127.0.0.1", "localhost", "::1", "[::1]"})
 
 
 def _hash(script: str) -> str:

@@ -100,6 +100,17 @@ def test_a_taken_port_is_an_error_not_the_next_port():
     assert "Traceback" not in proc.stderr and "running at" not in proc.stdout
 
 
+def test_a_refused_start_is_told_before_the_server_is_loaded():
+    # The server's imports take seconds: "at once" means before them.
+    script = (
+        "import sys; from app.main import main; code = main(['--port', '70000']); "
+        "print('app.server' in sys.modules, code)"
+    )
+    proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True)
+    assert proc.stdout.split() == ["False", "2"], proc.stderr
+    assert "port must be in 0..65535" in proc.stderr
+
+
 def test_a_port_taken_after_the_check_stops_the_server_viser_moved(monkeypatch):
     # The port is taken between the check and viser's bind: viser takes the next port.
     monkeypatch.setattr(app_main, "check_address", lambda host, port: None)
