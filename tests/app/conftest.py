@@ -108,16 +108,31 @@ def app():
     server.stop()
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope="package")
 def open_session(app, browser):
-    """One page of the app for the tests of one module (opening a page costs seconds
-    here): (page, its session, the console errors it logs)."""
+    """One page of the app for the browser tests' files (opening a page costs seconds of
+    CPU here): (page, its session, the console errors it logs)."""
     from browser import open_page
 
     errors: list[str] = []
     page, session = open_page(browser, app, errors)
     yield page, session, errors
     page.close()
+
+
+@pytest.fixture
+def page_at_rest(open_session):
+    """The shared page with its session at the reset position of the default design,
+    nothing playing: (page, session); no console error by the end of the test."""
+    page, session, errors = open_session
+    state = session.state
+    state.stop_demo()
+    state.pause()
+    if state.design != DEFAULT:
+        state.set_design(DEFAULT)
+    state.reset_position()
+    yield page, session
+    assert errors == []
 
 
 @pytest.fixture(scope="package")

@@ -34,19 +34,12 @@ from hybridpm.io.statecode import encode_state
 
 
 @pytest.fixture
-def ui(open_session):
-    """The shared page at the reset position, in the Explore mode, nothing playing."""
-    page, session, errors = open_session
-    state = session.state
-    state.stop_demo()
-    state.pause()
-    if state.design != DEFAULT:
-        state.set_design(DEFAULT)
-    state.reset_position()
+def ui(page_at_rest):
+    """The shared page at rest (see ``page_at_rest``), in the Explore mode."""
+    page, session = page_at_rest
     open_tab(page, "Explore")
     open_tab(page, "Pose")
-    yield page, session
-    assert errors == []
+    return page, session
 
 
 def readout(page, label: str) -> float | None:
@@ -60,6 +53,16 @@ def readout(page, label: str) -> float | None:
 
 def body(page) -> str:
     return page.locator("body").inner_text()
+
+
+def coloured_pixels(page) -> tuple[int, int]:
+    """How many pixels of the 3D view show the mechanism's blue motor legs and how many its
+    green plate."""
+    shot = page.locator("canvas").first.screenshot()
+    pixels = np.asarray(Image.open(BytesIO(shot)).convert("RGB"), dtype=float)
+    blue = (pixels[..., 2] > 150) & (pixels[..., 0] < 90)
+    green = (pixels[..., 1] > 150) & (pixels[..., 2] < 200) & (pixels[..., 1] > pixels[..., 0] + 20)
+    return int(blue.sum()), int(green.sum())
 
 
 def test_the_page_loads_without_errors_and_draws_the_mechanism(ui):
@@ -79,13 +82,8 @@ def test_the_page_loads_without_errors_and_draws_the_mechanism(ui):
         what="the mechanism's scene nodes",
     )
     with scene_in_sight(page):
-        page.wait_for_timeout(1500)
-        shot = page.locator("canvas").first.screenshot()
-    pixels = np.asarray(Image.open(BytesIO(shot)).convert("RGB"), dtype=float)
-    # The mechanism's coloured parts are on screen: blue motor legs and the green plate.
-    blue = (pixels[..., 2] > 150) & (pixels[..., 0] < 90)
-    green = (pixels[..., 1] > 150) & (pixels[..., 2] < 200) & (pixels[..., 1] > pixels[..., 0] + 20)
-    assert blue.sum() > 200 and green.sum() > 200
+        # Until its shaders are compiled, the view shows nothing of the mechanism.
+        wait_for(lambda: min(coloured_pixels(page)) > 200, what="the mechanism's parts drawn")
     assert readout(page, "Motor 1") == 90.0 and readout(page, "Piston 3") == 2000.0
     text = body(page)
     assert "Reachable" in text and "Ready: platform at the reset position" in text
@@ -318,14 +316,14 @@ def test_an_upload_over_the_cap_is_refused_before_the_server_holds_it(ui, app, t
     assert session.state.replay is before
 
 
-def test_a_copied_link_opens_the_same_state_and_mode_in_a_second_page(ui, app, browser):
+def test_a_copied_link_opens_the_same_state_in_a_second_page_of_its_own(ui, app, browser):
     page, session = ui
     session.state.set_design(Design(950.0, 1550.0, 2000.0))
     session.state.set_pose([130.0, -60.0, 1750.0, 0.05, -0.08, 0.2])
     session.state.settle()
     open_tab(page, "Analyse")
     open_tab(page, "Dynamics")
-    code = session.state.design, session.state.pose
+    code = session.state.design, session.state.pose.copy()
     # The link carries what the page's code box shows: the state's code once it has come.
     shared = encode_state(*code, session.state.tool)
     wait_for(
@@ -337,16 +335,15 @@ def test_a_copied_link_opens_the_same_state_and_mode_in_a_second_page(ui, app, b
     assert "mode=Analyse" in link and "tab=Dynamics" in link
     other, opened = open_page(browser, app, url=link)
     try:
+        assert opened is not session
         wait_for(
             lambda: opened.state.design == code[0] and np.array_equal(opened.state.pose, code[1]),
             what="the shared design and pose",
         )
         labels = ["Motors", "Pistons"]
+        shown = [number_box(page, n).input_value() for n in labels]
         wait_for(
-            lambda: (
-                [number_box(other, n).input_value() for n in labels]
-                == [number_box(page, n).input_value() for n in labels]
-            ),
+            lambda: [number_box(other, n).input_value() for n in labels] == shown,
             what="the same readouts",
         )
         selected = (
@@ -354,8 +351,20 @@ def test_a_copied_link_opens_the_same_state_and_mode_in_a_second_page(ui, app, b
             ".filter(t => t.offsetParent !== null).map(t => t.textContent.trim()).join()"
         )
         wait_for(lambda: other.evaluate(selected) == "Analyse,Dynamics", what="the link's tabs")
+        # From here on, each page is a session of its own.
+        opened.state.set_pose(code[1] + [-200.0, 0, 0, 0, 0, 0])
+        opened.state.change_construction("stroke", 1500.0)
+        assert np.array_equal(session.state.pose, code[1]) and session.state.design == code[0]
+        wait_for(
+            lambda: number_box(other, "Pistons").input_value() != shown[1],
+            what="the second page to update",
+        )
+        assert [number_box(page, n).input_value() for n in labels] == shown
+        key = next(k for k, s in app.sessions.items() if s is opened)
     finally:
         other.close()
+    wait_for(lambda: key not in app.sessions, what="the closed tab's session to go")
+    assert opened.closed and not session.closed
 
 
 #: For the mode shown: whether every row of tabs is one row, and where the mode's first
@@ -404,23 +413,6 @@ def test_every_mode_shows_one_row_of_tabs_and_its_first_control_without_scrollin
             assert layout["bottom"] <= layout["height"], (mode, size, layout["first"])
     finally:
         page.set_viewport_size(VIEWPORT)
-
-
-def test_two_pages_are_independent_and_closing_frees_a_session(ui, app, browser):
-    page_b, b = ui  # the module's page, at rest
-    wait_for(lambda: readout(page_b, "Piston 1") == 2000.0, what="page B at rest")
-    page_a, a = open_page(browser, app)
-    assert a is not b
-    wait_for(lambda: readout(page_a, "Piston 1") == 2000.0, what="page A at rest")
-    a.state.set_pose(DEFAULT.reset_pose + [400.0, 0, 0, 0, 0, 0])
-    a.state.change_construction("stroke", 1500.0)
-    assert b.state.pose[0] == 0.0 and b.state.design.stroke == 2000.0
-    wait_for(lambda: readout(page_a, "Piston 1") != 2000.0, what="page A to update")
-    assert readout(page_b, "Piston 1") == 2000.0
-    key = next(k for k, s in app.sessions.items() if s is a)
-    page_a.close()
-    wait_for(lambda: key not in app.sessions, what="the closed tab's session to go")
-    assert a.closed and not b.closed
 
 
 def test_the_demonstration_moves_the_platform_and_a_double_click_stops_it(ui):
@@ -474,6 +466,9 @@ def test_the_analysis_tabs_draw_their_results(ui):
         ),
         what="the workspace and ellipsoid nodes",
     )
+    # Hidden again, as the shared page's later tests (a picture) expect the mechanism in view.
+    page.get_by_role("checkbox", name="Show workspace").uncheck()
+    wait_for(lambda: not workspace.show.value, what="the workspace hidden")
     open_tab(page, "Dynamics")
     page.get_by_role("button", name="Compute", exact=True).click()
     wait_for(lambda: session.view(DynamicsView).result is not None, what="the dynamics")

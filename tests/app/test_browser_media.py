@@ -14,12 +14,12 @@ from app.views.picture import AnimationView, PictureView
 
 
 @pytest.fixture
-def ui(open_session):
-    page, session, errors = open_session
+def ui(page_at_rest):
+    """The shared page at rest (see ``page_at_rest``), on the Picture tab."""
+    page, session = page_at_rest
     open_tab(page, "Data")
     open_tab(page, "Picture")
-    yield page, session
-    assert errors == []
+    return page, session
 
 
 def test_save_picture_downloads_the_rendered_view_as_a_png_of_the_asked_size(ui, tmp_path):
