@@ -340,12 +340,13 @@ def test_a_copied_link_opens_the_same_state_in_a_second_page_of_its_own(ui, app,
             lambda: opened.state.design == code[0] and np.array_equal(opened.state.pose, code[1]),
             what="the shared design and pose",
         )
-        labels = ["Motors", "Pistons"]
-        shown = [number_box(page, n).input_value() for n in labels]
-        wait_for(
-            lambda: [number_box(other, n).input_value() for n in labels] == shown,
-            what="the same readouts",
-        )
+
+        def readouts(p) -> list[str]:
+            return [number_box(p, n).input_value() for n in ("Motors", "Pistons")]
+
+        # Both pages' (the first page's too may be a moment behind its state).
+        wait_for(lambda: readouts(other) == readouts(page), what="the same readouts")
+        shown = readouts(page)
         selected = (
             "() => [...document.querySelectorAll('[role=tab][aria-selected=true]')]"
             ".filter(t => t.offsetParent !== null).map(t => t.textContent.trim()).join()"
@@ -355,11 +356,8 @@ def test_a_copied_link_opens_the_same_state_in_a_second_page_of_its_own(ui, app,
         opened.state.set_pose(code[1] + [-200.0, 0, 0, 0, 0, 0])
         opened.state.change_construction("stroke", 1500.0)
         assert np.array_equal(session.state.pose, code[1]) and session.state.design == code[0]
-        wait_for(
-            lambda: number_box(other, "Pistons").input_value() != shown[1],
-            what="the second page to update",
-        )
-        assert [number_box(page, n).input_value() for n in labels] == shown
+        wait_for(lambda: readouts(other)[1] != shown[1], what="the second page to update")
+        assert readouts(page) == shown
         key = next(k for k, s in app.sessions.items() if s is opened)
     finally:
         other.close()
