@@ -100,12 +100,17 @@ def session(make_session):
 @pytest.fixture(scope="package")
 def app():
     """The app served in-process on a free port, shared by the browser tests' files (one
-    xdist group, see tests/conftest.py)."""
+    xdist group, see tests/conftest.py).  A typed value that would be refused is refused
+    1 s after its last key, not 3 s: the tests type a key every 0.15 s (test_binding.py
+    tests the patience itself)."""
+    from app import binding
     from app.server import HybridApp
 
-    server = HybridApp(port=0)
-    yield server
-    server.stop()
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(binding, "PATIENCE", 1.0)
+        server = HybridApp(port=0)
+        yield server
+        server.stop()
 
 
 @pytest.fixture(scope="package")
