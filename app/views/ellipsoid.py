@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 from viser.transforms import SO3
 
-from hybridpm.model import meshes
+from .parts import unit_parts
 
 
 class DrawnEllipsoid:
@@ -20,7 +20,7 @@ class DrawnEllipsoid:
     """
 
     def __init__(self, scene, name: str, color, opacity: float):
-        ball = meshes.ball()
+        ball = unit_parts()["ball"]
         self.frame = scene.add_frame(name, show_axes=False)
         self.mesh = scene.add_mesh_simple(
             f"{name}/ellipsoid", ball.vertices, ball.faces, color=color, opacity=opacity

@@ -7,8 +7,9 @@ import numpy as np
 import viser
 
 from hybridpm import Design, quaternion
-from hybridpm.model import meshes
 from hybridpm.model.pose import platform_anchors
+
+from .parts import design_parts
 
 #: Colours of successive ghosts (cycled).
 GHOST_COLORS = ((168, 85, 247), (14, 165, 233), (236, 72, 153), (234, 179, 8), (20, 184, 166))
@@ -23,7 +24,7 @@ def _add_ghost(
     """Scene nodes of one ghost at ``pose`` (radians): a frame holding the plate (``plate``),
     the legs as thin lines and a label, named by ``names`` (frame, legs, label)."""
     frame_name, legs_name, label_name = names
-    plate = meshes.platform_plate(design)
+    plate = design_parts(design)["plate"]
     frame = scene.add_frame(frame_name, show_axes=False, position=pose[:3], wxyz=quaternion(pose))
     # A child of the frame: removed with it.
     scene.add_mesh_simple(

@@ -25,6 +25,7 @@ from hybridpm.model.toolframe import ToolFrame
 
 from ..viser_hooks import assign
 from .base import View
+from .parts import design_parts, unit_parts
 
 MOTOR_COLOR = (52, 110, 200)
 SLEEVE_COLOR = (34, 70, 130)
@@ -101,12 +102,12 @@ class MechanismView:
             fade_distance=5.0 * extent,
             position=(0.0, 0.0, meshes.base_top(design) - s["base"] - 1.0),
         )
-        base, joints = meshes.base_plate(design), meshes.universal_joints(design)
+        parts = design_parts(design)
+        base, joints, plate = parts["base"], parts["ujoints"], parts["plate"]
         self.base = self.scene.add_mesh_simple("/base", base.vertices, base.faces, color=BASE_COLOR)
         self.joints = self.scene.add_mesh_simple(
             "/ujoints", joints.vertices, joints.faces, color=JOINT_COLOR
         )
-        plate = meshes.platform_plate(design)
         self.plate = self.scene.add_mesh_simple(
             "/platform/plate", plate.vertices, plate.faces, color=PLATE_COLOR, opacity=0.9
         )
@@ -120,7 +121,7 @@ class MechanismView:
         closed = design.piston_range[0]
         B = design.base_points
         rest = meshes.leg_parts(design, design.reset_pose)
-        rod, ball = meshes.unit_rod(), meshes.ball()
+        rod, ball = unit_parts()["rod"], unit_parts()["ball"]
         up = np.tile([1.0, 0.0, 0.0, 0.0], (12, 1))
         self.legs = self.scene.add_batched_meshes_simple(
             "/legs/parts", rod.vertices, rod.faces, up, np.concatenate([B, B]),

@@ -16,6 +16,7 @@ from app.views.construction import ConstructionView
 from app.views.efforts import EffortsView, moving_efforts
 from app.views.file import FileView
 from app.views.log import LINES_SHOWN, LogView
+from app.views.parts import design_parts
 from app.views.pose import PoseView
 from app.views.readouts import ReadoutsView
 from app.views.scene import BAD_COLOR, BODIES, RODS, SceneView
@@ -26,6 +27,7 @@ from hybridpm.dynamics.statics import holding_efforts
 from hybridpm.io.ikd import parse_ikd
 from hybridpm.io.statecode import decode_state
 from hybridpm.kinematics.trajectory import from_samples
+from hybridpm.model import meshes
 from hybridpm.model.pose import platform_anchors
 
 GRAVITY = 9.81
@@ -66,6 +68,27 @@ def test_slider_values_drive_the_readouts_and_the_scene(session):
     pose_view.sliders[2].value = 2000.0  # back within the limits: no leg red
     assert not np.any(np.all(legs.batched_colors == BAD_COLOR, axis=1))
     assert not np.any(np.all(mechanism.balls.batched_colors == BAD_COLOR, axis=1))
+
+
+def test_sessions_of_one_design_draw_its_parts_built_once(make_session, monkeypatch):
+    built = []
+    original = meshes.universal_joints
+    monkeypatch.setattr(meshes, "universal_joints", lambda d: built.append(d) or original(d))
+    design = Design(1010.0, 1490.0, 1990.0)  # drawn by no other test
+    sessions = [make_session(design=design), make_session(design=design)]
+    assert built == [design]
+    expected = original(design)
+    for s in sessions:
+        joints = s.view(SceneView).mechanism.joints
+        np.testing.assert_allclose(joints.vertices, expected.vertices, rtol=1e-6)
+        np.testing.assert_array_equal(joints.faces, expected.faces)
+    kept = design_parts(design)["ujoints"]
+    assert not kept.vertices.flags.writeable and not kept.faces.flags.writeable
+    # Another construction is drawn with its own parts (by the last session made: the
+    # sessions share one scene, whose nodes are the last one's).
+    sessions[1].state.set_design(DEFAULT)
+    joints = sessions[1].view(SceneView).mechanism.joints
+    np.testing.assert_allclose(joints.vertices, original(DEFAULT).vertices, rtol=1e-6)
 
 
 def test_a_pose_beyond_a_sliders_range_or_not_finite_is_refused(session, recorded):
