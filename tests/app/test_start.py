@@ -23,16 +23,23 @@ from hybridpm.cli.main import main as cli_main
 ENTRIES = {"app": app_main.main, "serve": lambda argv: cli_main(["serve", *argv])}
 
 
+def _sigint_ignored() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 @pytest.mark.parametrize(
     "command, stop",
     [(["-m", "app"], signal.SIGINT), (["-m", "hybridpm.cli", "serve"], signal.SIGTERM)],
 )
 def test_the_app_serves_on_loopback_and_stops_on_ctrl_c_or_sigterm(command, stop):
+    # Ctrl-C even with SIGINT ignored: a child inherits that from a test runner or a shell
+    # script that starts the app so, and the server must still stop on it.
     proc = subprocess.Popen(
         [sys.executable, *command, "--port", "0"],
         stdout=subprocess.PIPE,
         stderr=subprocess.STDOUT,
         text=True,
+        preexec_fn=_sigint_ignored if stop == signal.SIGINT else None,
     )
     try:
         deadline = time.monotonic() + 60
@@ -185,25 +192,3 @@ def test_a_ctrl_c_as_the_address_is_printed_still_stops_the_server(monkeypatch, 
     except KeyboardInterrupt:
         pytest.fail("the interrupt escaped serve() and the server was left running")
     assert code == 0 and running.stopped
-
-
-def test_ctrl_c_stops_a_server_started_with_sigint_ignored():
-    # A child inherits an ignored SIGINT (a test runner or a shell script may start the app
-    # so); the server must still stop on it.
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "app", "--port", "0"],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT,
-        text=True,
-        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN),
-    )
-    try:
-        deadline = time.monotonic() + 60
-        while time.monotonic() < deadline and "running at" not in proc.stdout.readline():
-            pass
-        proc.send_signal(signal.SIGINT)
-        out, _ = proc.communicate(timeout=30)
-        assert proc.returncode == 0 and "stopping" in out
-    finally:
-        if proc.poll() is None:
-            proc.kill()
