@@ -85,8 +85,11 @@ def study_design(
     ``length_unit``, mm by default).
     """
     opts = {"leg_radius": leg_radius, "stewart": stewart}
-    ws = constant_orientation_workspace(design, resolution=resolution, **opts)
-    tilted = constant_orientation_workspace(design, (STUDY_ROLL, 0.0, 0.0), resolution, **opts)
+    # Their volumes and nodes are used, not their bounds: most of their time unrefined.
+    ws = constant_orientation_workspace(design, resolution=resolution, refine_bounds=False, **opts)
+    tilted = constant_orientation_workspace(
+        design, (STUDY_ROLL, 0.0, 0.0), resolution, refine_bounds=False, **opts
+    )
     ow = orientation_workspace(design, resolution=16, directions=36, **opts)
     reset = design.reset_pose
     errors = []

@@ -70,7 +70,8 @@ class PositionWorkspace:
     volume, volume_error : float
         Refined volume (length^3) and its error estimate.
     bounds : array (3, 2)
-        [[xmin, xmax], [ymin, ymax], [zmin, zmax]] of the reachable set (NaN if empty).
+        [[xmin, xmax], [ymin, ymax], [zmin, zmax]] of the reachable set (NaN if empty);
+        see ``refine_bounds`` of :func:`constant_orientation_workspace`.
     lower, upper : arrays (K, 3)
         Refined boundary points: the lower and upper ends of the inside intervals of every
         z grid line, each within h_z 2**-(BISECTION_STEPS + 1) of the boundary.
@@ -126,6 +127,7 @@ def constant_orientation_workspace(
     *,
     leg_radius: float | None = None,
     stewart: bool = False,
+    refine_bounds: bool = True,
     progress: Progress | None = None,
 ) -> PositionWorkspace:
     """Reachable positions of the platform with a fixed orientation.
@@ -142,6 +144,10 @@ def constant_orientation_workspace(
         Leg cylinder radius for the interference check (see :mod:`hybridpm.limits`).
     stewart : bool
         Compute the workspace of the Stewart counterpart instead.
+    refine_bounds : bool
+        Refine the bounds by the pattern search (about 0.3 s here whatever the
+        resolution: most of a coarse workspace's time); without, they are those of the
+        refined boundary points ``lower`` and ``upper``, a cell or so inside in x and y.
     progress : callable(done, total), optional
         Called as the grid is evaluated.
 
@@ -185,8 +191,12 @@ def constant_orientation_workspace(
     ends = len(fine.lower[2]) + len(fine.upper[2])
     tolerance = ends * area * fine.h[2] * 2.0**-BISECTION_STEPS
     volume_error = max(abs(volume - c) for c in coarse) + indicators + tolerance
-    bounds = _extremes(fine.inside, fine.axes, box, fine.h, check)
     lower, upper = (_pts(fine.axes, *ends) for ends in (fine.lower, fine.upper))
+    if refine_bounds:
+        bounds = _extremes(fine.inside, fine.axes, box, fine.h, check)
+    else:
+        refined = np.concatenate([lower, upper])
+        bounds = np.stack([refined.min(axis=0), refined.max(axis=0)], axis=1)
     return PositionWorkspace(
         rpy, fine.axes, fine.inside, volume, float(volume_error), bounds, lower, upper, box
     )

@@ -51,6 +51,27 @@ def test_known_volume_and_bounds_within_the_estimates(shell):
     np.testing.assert_allclose(search_box(DEFAULT), SHELL_BOUNDS, rtol=1e-12)
 
 
+@pytest.mark.parametrize("design, orientation", [(DEFAULT, None), (IMIDAS, (0.2, -0.1, 0.3))])
+def test_unrefined_bounds_are_those_of_the_boundary_points_and_nothing_else_changes(
+    shell, design, orientation
+):
+    n = 24 if orientation is None else 12
+    refined = (
+        shell[n] if orientation is None else constant_orientation_workspace(design, orientation, n)
+    )
+    rough = constant_orientation_workspace(design, refined.orientation, n, refine_bounds=False)
+    assert (rough.volume, rough.volume_error) == (refined.volume, refined.volume_error)
+    for name in ("inside", "lower", "upper", "box"):
+        np.testing.assert_array_equal(getattr(rough, name), getattr(refined, name))
+    ends = rough.surface
+    np.testing.assert_array_equal(rough.bounds, np.stack([ends.min(0), ends.max(0)], axis=1))
+    # Reachable points: inside the refined bounds, and by at most about a cell.
+    inward = np.stack([rough.bounds[:, 0] - refined.bounds[:, 0],
+                       refined.bounds[:, 1] - rough.bounds[:, 1]], axis=1)  # fmt: skip
+    assert np.all(inward >= -1e-9 * design.outer_radius)
+    assert np.all(inward <= 1.5 * refined.cell[:, None])
+
+
 def test_volume_converges_as_the_resolution_rises(shell):
     errors = [abs(ws.volume - SHELL_VOLUME) for ws in shell.values()]
     estimates = [ws.volume_error for ws in shell.values()]
