@@ -140,3 +140,24 @@ def scene_point(page) -> tuple[float, float]:
     waits for frames to settle, which here can part a double-click's clicks by seconds)."""
     box = page.locator("canvas[data-engine^='three']").first.bounding_box()
     return box["x"] + 0.25 * box["width"], box["y"] + 0.5 * box["height"]
+
+
+def body(page) -> str:
+    """The page's text."""
+    return page.locator("body").inner_text()
+
+
+def readout(page, label: str) -> float | None:
+    """The number that the read-only readouts show for ``label`` ("Motor 2", "Piston 3"):
+    its entry in the Motors or Pistons line ("90.00, 97.04, 90.00 deg"); None while a new
+    page has not filled the line yet."""
+    kind, k = label.split()
+    entries = number_box(page, kind + "s").input_value().split()
+    return float(entries[int(k) - 1].rstrip(",")) if len(entries) >= int(k) else None
+
+
+def upload(page, path) -> None:
+    """Choose the file at ``path`` with the Replay tab's ``Open .ikd`` button."""
+    with page.expect_file_chooser() as chooser:
+        page.get_by_role("button", name="Open .ikd", exact=True).click()
+    chooser.value.set_files(str(path))

@@ -140,6 +140,17 @@ def page_at_rest(open_session):
     assert errors == []
 
 
+@pytest.fixture
+def ui(page_at_rest):
+    """The shared page at rest (see ``page_at_rest``), in the Explore mode."""
+    from browser import open_tab
+
+    page, session = page_at_rest
+    open_tab(page, "Explore")
+    open_tab(page, "Pose")
+    return page, session
+
+
 @pytest.fixture(scope="package")
 def browser(tmp_path_factory):
     """A headless Chromium (Debian's) driven by Playwright, shared as :func:`app` is."""

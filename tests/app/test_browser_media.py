@@ -14,7 +14,7 @@ from app.views.picture import AnimationView, PictureView
 
 
 @pytest.fixture
-def ui(page_at_rest):
+def picture_tab(page_at_rest):
     """The shared page at rest (see ``page_at_rest``), on the Picture tab."""
     page, session = page_at_rest
     open_tab(page, "Data")
@@ -22,8 +22,8 @@ def ui(page_at_rest):
     return page, session
 
 
-def test_save_picture_downloads_the_rendered_view_as_a_png_of_the_asked_size(ui, tmp_path):
-    page, session = ui
+def test_save_picture_downloads_the_rendered_view_as_a_png_of_the_asked_size(picture_tab, tmp_path):
+    page, session = picture_tab
     view = session.view(PictureView)
     set_number(page, "Width (px)", 320)  # typed once; the other boxes are set from here
     view.height.value = 200
@@ -43,8 +43,8 @@ def test_save_picture_downloads_the_rendered_view_as_a_png_of_the_asked_size(ui,
     assert green.sum() > 100
 
 
-def test_save_animation_downloads_a_gif_with_the_asked_frames(ui, tmp_path):
-    page, session = ui
+def test_save_animation_downloads_a_gif_with_the_asked_frames(picture_tab, tmp_path):
+    page, session = picture_tab
     view = session.view(AnimationView)
     view.frames.value, view.fps.value = 4, 2.0
     view.width.value, view.height.value = 160, 120
