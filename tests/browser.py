@@ -130,8 +130,22 @@ def set_number(page, label: str, value: float) -> None:
     type_keys(number_box(page, label), str(value))
 
 
-def open_tab(page, name: str) -> None:
-    page.get_by_role("tab", name=name).click()
+def open_tab(page, name: str, *inner: str) -> None:
+    """Click the tab ``name``, then the tabs ``inner`` within it, in turn."""
+    for tab in (name, *inner):
+        page.get_by_role("tab", name=tab).click()
+
+
+def drag_right(page, handle, pixels: int, moves: int = 5) -> None:
+    """Drag ``handle`` (a locator, e.g. a slider thumb) ``pixels`` to the right in
+    ``moves`` steps of the mouse, as a hand does."""
+    box = handle.bounding_box()
+    cx, cy = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
+    page.mouse.move(cx, cy)
+    page.mouse.down()
+    for k in range(1, moves + 1):
+        page.mouse.move(cx + pixels * k / moves, cy)
+    page.mouse.up()
 
 
 def scene_point(page) -> tuple[float, float]:

@@ -145,10 +145,8 @@ def ui(page_at_rest):
     """The shared page at rest (see ``page_at_rest``), in the Explore mode."""
     from browser import open_tab
 
-    page, session = page_at_rest
-    open_tab(page, "Explore")
-    open_tab(page, "Pose")
-    return page, session
+    open_tab(page_at_rest[0], "Explore", "Pose")
+    return page_at_rest
 
 
 @pytest.fixture(scope="package")

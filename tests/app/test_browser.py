@@ -13,6 +13,7 @@ import pytest
 from browser import (
     VIEWPORT,
     body,
+    drag_right,
     number_box,
     open_page,
     open_tab,
@@ -188,17 +189,12 @@ def test_the_analysis_tabs_draw_their_results(ui):
     open_tab(page, "Explore")
     open_tab(page, "Actuators")
     panel = session.view(ActuatorsView)
-    box = (
+    thumb = (
         page.locator("label", has_text="Piston 2")
         .last.locator("xpath=ancestor::div[contains(@class, 'Flex-root')][1]")
         .locator("[role=slider]")
-        .first.bounding_box()
+        .first
     )
-    cx, cy = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
-    page.mouse.move(cx, cy)
-    page.mouse.down()
-    for dx in range(4, 24, 4):
-        page.mouse.move(cx + dx, cy)
-    page.mouse.up()
+    drag_right(page, thumb, 20)
     wait_for(lambda: session.state.actuators[4] > 2010.0, what="Piston 2 to lengthen")
     assert panel.last_refusal == ""

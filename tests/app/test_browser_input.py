@@ -8,6 +8,7 @@ from __future__ import annotations
 import numpy as np
 from browser import (
     body,
+    drag_right,
     number_box,
     open_tab,
     readout,
@@ -25,13 +26,7 @@ from hybridpm import inverse_kinematics
 def test_dragging_a_slider_and_typing_key_by_key_move_the_platform(ui):
     page, session = ui
     before = [readout(page, f"Piston {k}") for k in (1, 2, 3)]
-    box = slider_thumb(page, "x").bounding_box()
-    cx, cy = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
-    page.mouse.move(cx, cy)
-    page.mouse.down()
-    for dx in range(5, 30, 5):
-        page.mouse.move(cx + dx, cy)
-    page.mouse.up()
+    drag_right(page, slider_thumb(page, "x"), 25)
     wait_for(lambda: session.state.pose[0] > 100.0, what="x to move")
 
     def readouts_of_the_pose() -> bool:

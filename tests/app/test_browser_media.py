@@ -16,10 +16,8 @@ from app.views.picture import AnimationView, PictureView
 @pytest.fixture
 def picture_tab(page_at_rest):
     """The shared page at rest (see ``page_at_rest``), on the Picture tab."""
-    page, session = page_at_rest
-    open_tab(page, "Data")
-    open_tab(page, "Picture")
-    return page, session
+    open_tab(page_at_rest[0], "Data", "Picture")
+    return page_at_rest
 
 
 def test_save_picture_downloads_the_rendered_view_as_a_png_of_the_asked_size(picture_tab, tmp_path):
