@@ -13,6 +13,11 @@ at once, in the same thread.  Every callback bound here therefore
   (``settle`` seconds, see :class:`~app.jobs.Debouncer`), so a half-typed value is never
   applied, refused or reset.
 
+A view that follows the state (sliders following a motion) writes with
+:meth:`Binder.follow`, which leaves alone a handle whose user's change has arrived and waits
+for the lock: viser stores the value before the callback runs, and writing the handle
+meanwhile would make the callback apply the view's value instead of the user's.
+
 Handles are duck-typed (``value``, ``on_update``/``on_click``/``on_upload``): nothing here
 imports viser.
 """
@@ -60,6 +65,9 @@ class Binder:
         self._send_value = send_value
         self._quiet_owner: int | None = None
         self._settling: dict[int, Debouncer] = {}
+        # Handles (by id) with a user's change waiting for the lock, and how many.
+        self._arrived: dict[int, int] = {}
+        self._arrivals = threading.Lock()
 
     @property
     def lock(self) -> threading.RLock:
@@ -84,6 +92,12 @@ class Binder:
         """Set ``handle.value`` quietly (unchanged values are not sent again by viser)."""
         with self.quietly():
             handle.value = value
+
+    def follow(self, handle, value) -> None:
+        """:meth:`write`, unless a user's change of ``handle`` waits for the lock (it is
+        applied next, and the views follow it then)."""
+        if id(handle) not in self._arrived:
+            self.write(handle, value)
 
     def guarded(self, fn: Callable[[], None]) -> Callable[..., None]:
         """``fn`` wrapped with the echo, closed and lock rules (its arguments are dropped)."""
@@ -115,10 +129,8 @@ class Binder:
         if confirm and self._send_value is None:
             raise ValueError("confirm=True needs a binder made with send_value")
         if settle is None:
-            if confirm:
-                handle.on_update(self.guarded(lambda: (fn(), self.resend(handle))))
-            else:
-                handle.on_update(self.guarded(fn))
+            apply = (lambda: (fn(), self.resend(handle))) if confirm else fn
+            handle.on_update(self._arriving(handle, apply))
             return
 
         def ready() -> bool:
@@ -143,6 +155,39 @@ class Binder:
                 debouncer.poke()
 
         handle.on_update(poke)
+
+    def _arriving(self, handle, fn: Callable[[], None]) -> Callable[..., None]:
+        """:meth:`guarded` ``fn``, with ``handle`` marked as changed by the user from the
+        callback's start until ``fn`` holds the lock (see :meth:`follow`)."""
+        key = id(handle)
+
+        def call(*_args) -> None:
+            if self.quiet or self.owner.closed():
+                return
+            self._arrive(key, 1)
+            left = False
+
+            def held() -> None:
+                nonlocal left
+                left = True
+                self._arrive(key, -1)
+                fn()
+
+            try:
+                self.guarded(held)()
+            finally:
+                if not left:  # not run: the session closed meanwhile
+                    self._arrive(key, -1)
+
+        return call
+
+    def _arrive(self, key: int, step: int) -> None:
+        with self._arrivals:
+            count = self._arrived.get(key, 0) + step
+            if count:
+                self._arrived[key] = count
+            else:
+                del self._arrived[key]
 
     def resend(self, handle) -> None:
         """Send the value of ``handle`` to the browser again, even unchanged.

@@ -189,12 +189,12 @@ class ActuatorsView(View):
     # ------------------------------------------------------------ following
     def follow(self) -> None:
         """Put the sliders at the actuators of the current pose, quietly."""
-        with self.bind.quietly():
-            for k, (slider, value) in enumerate(
-                zip(self.sliders, actuators_to_display(self.state.actuators), strict=True)
-            ):
-                # Rounded to the slider's step, as the browser shows it.
-                slider.value = min(max(round(float(value), _digits(k)), slider.min), slider.max)
+        for k, (slider, value) in enumerate(
+            zip(self.sliders, actuators_to_display(self.state.actuators), strict=True)
+        ):
+            # Rounded to the slider's step, as the browser shows it.
+            shown = min(max(round(float(value), _digits(k)), slider.min), slider.max)
+            self.bind.follow(slider, shown)
         if self._ghost_key is not None and not self._same_state(self._ghost_key):
             self.hide_modes("cleared: the pose changed")
 

@@ -89,11 +89,8 @@ class PoseView(View):
     def show(self) -> None:
         """Put the sliders at the current pose, or command in the tool frame (within their
         ranges)."""
-        with self.bind.quietly():
-            for slider, value in zip(
-                self.sliders, pose_to_display(self.state.command), strict=True
-            ):
-                slider.value = min(max(float(value), slider.min), slider.max)
+        for slider, value in zip(self.sliders, pose_to_display(self.state.command), strict=True):
+            self.bind.follow(slider, min(max(float(value), slider.min), slider.max))
 
     def _show_tool(self) -> None:
         self.tool_note.visible = self.state.tool is not None

@@ -102,7 +102,7 @@ class ReplayView(View):
         self.play_button.disabled = playing
         self.pause_button.disabled = not playing
         self.time_slider.disabled = False
-        self.bind.write(
+        self.bind.follow(
             self.time_slider, min(float(motion.times[state.replay_index]), self.time_slider.max)
         )
         if playing:

@@ -73,7 +73,7 @@ class SimulationWatchView(View):
         elif playback.result is not None:
             self.info.content = self._summary()
         if playable:
-            self.bind.write(
+            self.bind.follow(
                 self.time_slider,
                 min(max(playback.time, self.time_slider.min), self.time_slider.max),
             )

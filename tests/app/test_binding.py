@@ -294,6 +294,34 @@ def test_a_newer_value_from_the_browser_is_not_overwritten_by_the_confirmation(s
     assert slider.sent == [40.0, 40.0]
 
 
+def test_a_view_following_the_state_leaves_a_value_whose_change_waits_for_the_lock(scheduler):
+    # A motion's frame holds the lock and its view follows it (binder.follow) while a
+    # user's value, stored by viser, waits for the lock: it must be the one applied.
+    h = Harness(scheduler)
+    slider = SendingHandle(10.0)
+    runs: list[float] = []
+    h.binder.on_change(slider, lambda: runs.append(slider.value), confirm=True)
+    with h.lock:  # the frame
+        user = threading.Thread(target=slider.browser_sets, args=(30.0,))
+        user.start()
+        wait_for(lambda: id(slider) in h.binder._arrived, what="the change to wait")
+        h.binder.follow(slider, 12.0)
+        assert slider.value == 30.0
+    user.join(5)
+    assert runs == [30.0] and not h.binder._arrived
+    # Nothing waiting: the view's value is written, quietly.
+    h.binder.follow(slider, 12.0)
+    assert slider.value == 12.0 and runs == [30.0]
+    # Inside the change itself (a refused value put back), the view writes as before.
+    h.binder.on_change(plain := SendingHandle(0.0), lambda: h.binder.follow(plain, 5.0))
+    plain.browser_sets(7.0)
+    assert plain.value == 5.0
+    # A change skipped because the session closed leaves no mark behind.
+    h.closed = True
+    slider.browser_sets(50.0)
+    assert not h.binder._arrived
+
+
 def test_confirming_needs_a_way_to_send(scheduler):
     binder = Binder(Owner(threading.RLock(), lambda: False), scheduler)
     with pytest.raises(ValueError, match="send_value"):
