@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
+from scipy.integrate import quad
 from support import DEFAULT, IMIDAS, random_poses
 
 from hybridpm import Design, forward_kinematics, inverse_kinematics
@@ -94,17 +95,19 @@ def test_collision_cones_cut_the_shell_by_their_solid_angle():
     # Thick legs: at orientation 0 legs v, v+1 of a branch are parallel, (rb - ra) apart
     # along their radial axis, so they collide when sin(angle(t, radial)) < 2 rho / 500.
     # The volume is (Lmax^3 - Lmin^3)/3 times the solid angle of the directions within
-    # 60 degrees of z and outside the three double cones, integrated here on a fine grid.
+    # 60 degrees of z and outside the three double cones about the radial axes (90, 210,
+    # 330 degrees).  At polar angle p a direction lies in a cone where |sin p cos(a - beta)| > c:
+    # an arc of half-width acos(c / sin p) about beta and beta + pi, six arcs 60 degrees
+    # apart, so the free azimuth is 2 pi - 12 acos(c / sin p) until they overlap.
     rho = 200.0
-    polar = (np.arange(2000) + 0.5) * (math.pi / 3) / 2000
-    azimuth = (np.arange(3000) + 0.5) * 2 * math.pi / 3000
-    P, A = np.meshgrid(polar, azimuth, indexing="ij")
-    u = np.stack([np.sin(P) * np.cos(A), np.sin(P) * np.sin(A), np.cos(P)], axis=-1)
-    free = np.ones(P.shape, dtype=bool)
-    for beta in np.radians([90, 210, 330]):
-        cos = u[..., 0] * math.cos(beta) + u[..., 1] * math.sin(beta)
-        free &= np.sqrt(1 - cos**2) * 500.0 >= 2 * rho
-    solid = np.sum(free * np.sin(P)) * (polar[1] - polar[0]) * (azimuth[1] - azimuth[0])
+    c = math.sqrt(1.0 - (2 * rho / 500.0) ** 2)
+    touching = math.asin(c)  # nearer to z, no direction meets a cone
+
+    def free_azimuth(p: float) -> float:
+        return max(0.0, 2 * math.pi - 12 * math.acos(c / math.sin(p)))
+
+    cut, _ = quad(lambda p: free_azimuth(p) * math.sin(p), touching, math.pi / 3, epsabs=1e-13)
+    solid = 2 * math.pi * (1 - math.cos(touching)) + cut
     exact = solid * (3000.0**3 - 1000.0**3) / 3
     ws = constant_orientation_workspace(DEFAULT, resolution=32, leg_radius=rho)
     assert abs(ws.volume - exact) <= ws.volume_error
