@@ -16,6 +16,7 @@ def last_log(session) -> str:
     return session.state.log[-1]
 
 
-def wait(job, timeout: float = 30.0) -> None:
-    """Until a view's background job is done."""
-    wait_for(lambda: not job.busy, timeout=timeout, what="the job")
+def wait(job, timeout: float = 30.0, what: str = "the job") -> None:
+    """Until ``job`` (a view's background job, or anything with ``busy``) is done;
+    ``what`` names it when it times out."""
+    wait_for(lambda: not job.busy, timeout=timeout, what=what)

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 import viser.transforms as vtf
 from browser import wait_for
+from sessions import wait
 from support import DEFAULT
 
 from app.views.actuators import ActuatorsView
@@ -168,7 +169,7 @@ def test_a_search_overtaken_by_a_pose_change_is_dropped(session):
     panel = session.view(ActuatorsView)
     press(panel.modes_button)
     session.view(PoseView).sliders[0].value = 50.0
-    wait_for(lambda: not panel.search.busy, timeout=60, what="the search's end")
+    wait(panel.search, timeout=60, what="the search's end")
     assert panel.ghosts.count == 0 and "pose changed during the search" in panel.modes_text.content
 
 
@@ -189,7 +190,7 @@ def test_the_history_chart_holds_the_recent_actuator_values(session):
 
 def run_sweep(panel) -> None:
     press(panel.run_button)
-    wait_for(lambda: not panel.job.busy, timeout=60, what="the sweep")
+    wait(panel.job, timeout=60, what="the sweep")
 
 
 def test_the_sweep_plots_the_thesis_case_and_a_custom_choice(session):
@@ -317,7 +318,7 @@ def test_assembly_modes_at_zero_height_end_with_a_message(session):
     panel = session.view(ActuatorsView)
     session.state.set_pose(np.zeros(6))  # the platform in the base plane: z = 0
     press(panel.modes_button)
-    wait_for(lambda: not panel.search.busy, timeout=60, what="the search's end")
+    wait(panel.search, timeout=60, what="the search's end")
     wait_for(lambda: not panel.search_bar.visible, what="the search bar to go")
     assert not panel.modes_button.disabled
     assert "could not be found" in panel.modes_text.content

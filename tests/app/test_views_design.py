@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from browser import wait_for
+from sessions import wait
 from support import DEFAULT
 
 from app.server import HybridApp
@@ -49,7 +50,7 @@ def start(view: DesignView, population=POPULATION, generations=GENERATIONS, seed
 
 
 def finish(view: DesignView):
-    wait_for(lambda: not view.job.busy, timeout=30, what="the optimisation")
+    wait(view.job, timeout=30, what="the optimisation")
     return view.result
 
 
@@ -139,7 +140,7 @@ def test_runs_of_two_sessions_take_turns_on_one_engine(make_session, shared, cor
     assert start(second)
     wait_for(lambda: "Waiting in line: 1 optimisation ahead" in second.status.content)
     second.cancel()
-    wait_for(lambda: not second.job.busy, what="the second run to leave the line")
+    wait(second.job, what="the second run to leave the line")
     assert second.result is None and second.status.content.startswith("Cancelled while waiting")
     assert first.job.busy
     # Once the first run ends, the next in line runs, to the same front as on its own.

@@ -8,8 +8,7 @@ import math
 
 import numpy as np
 import pytest
-from browser import wait_for
-from sessions import last_log, typed
+from sessions import last_log, typed, wait
 from support import DEFAULT
 
 from app.views.dynamics import MAX_SAMPLES, DynamicsView
@@ -52,7 +51,7 @@ def compute_dynamics(panel) -> bool:
     """Press Compute and wait for the result; True when it was computed."""
     before = panel.result
     panel.compute()
-    wait_for(lambda: not panel.job.busy, timeout=60, what="the dynamics")
+    wait(panel.job, timeout=60, what="the dynamics")
     return panel.result is not before
 
 

@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 from browser import wait_for
 from PIL import Image
+from sessions import wait
 from support import DEFAULT
 
 from app.session import Session
@@ -71,7 +72,7 @@ def press(button) -> None:
 
 
 def finished(view) -> None:
-    wait_for(lambda: not view.job.busy, what="the render job")
+    wait(view.job, what="the render job")
 
 
 def gif_frames(data: bytes) -> list[np.ndarray]:

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from browser import FakeClock, wait_for
 from scipy.spatial.transform import Rotation
-from sessions import typed
+from sessions import typed, wait
 from support import DEFAULT, perturbed
 from viser.transforms import SO3
 
@@ -67,7 +67,7 @@ def run(panel) -> bool:
     """Press Run and wait for the end; True when a new result was opened."""
     before = panel.state.simulation.result
     press(panel.run_button)
-    wait_for(lambda: not panel.job.busy, timeout=60, what="the simulation")
+    wait(panel.job, timeout=60, what="the simulation")
     return panel.state.simulation.result is not before
 
 
@@ -204,7 +204,7 @@ def test_cancel_stops_a_run_and_keeps_the_previous_result(session):
     assert not panel.job.busy and not panel.progress.visible
     assert "**Cancelled**" in panel.status.content
     # The job stops stepping at its next chunk and gives back MuJoCo's turn.
-    wait_for(lambda: not MUJOCO.busy, timeout=10, what="the cancelled run to stop")
+    wait(MUJOCO, timeout=10, what="the cancelled run to stop")
     assert session.state.simulation.result is previous
     assert session.state.log[-1].endswith("Simulation of rest:60, computed-torque cancelled")
 
@@ -234,7 +234,7 @@ def test_one_simulation_runs_at_a_time_and_a_waiting_run_says_so(session, monkey
         assert panel.job.busy and panel.state.simulation.result is None
         # A waiting run can be cancelled: it never runs.
         press(panel.cancel_button)
-    wait_for(lambda: not MUJOCO.busy, what="the turn")
+    wait(MUJOCO, what="the turn")
     assert panel.state.simulation.result is None and not overlaps
     # Another session's simulation (the same job function, on a thread of its own) and
     # this one, started together, never step at the same time.
@@ -244,7 +244,7 @@ def test_one_simulation_runs_at_a_time_and_a_waiting_run_says_so(session, monkey
     other.start()
     press(panel.run_button)
     other.join(timeout=60)
-    wait_for(lambda: not panel.job.busy, timeout=60, what="the simulation")
+    wait(panel.job, timeout=60, what="the simulation")
     assert max(overlaps) == 1 and len(overlaps) >= 6
     assert panel.state.simulation.result is not None
 

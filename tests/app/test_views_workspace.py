@@ -14,7 +14,7 @@ from browser import wait_for
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from scipy import ndimage
-from sessions import typed
+from sessions import typed, wait
 from support import DEFAULT, reachable_poses
 from viser.transforms import SO3
 
@@ -40,7 +40,7 @@ FAST = "24"
 def compute(panel) -> None:
     """Start a workspace computation and wait for its result."""
     assert panel.compute()
-    wait_for(lambda: not panel.job.busy, timeout=60, what="the workspace")
+    wait(panel.job, timeout=60, what="the workspace")
 
 
 def set_design(session, **fields) -> None:
@@ -180,11 +180,11 @@ def test_the_option_recomputes_when_the_construction_changes(session):
     assert not panel.job.busy and "construction changed" in panel.stale.content
     # Ticking the option catches up at once.
     panel.auto.value = True
-    wait_for(lambda: not panel.job.busy, timeout=60, what="the recomputation")
+    wait(panel.job, timeout=60, what="the recomputation")
     assert panel.result.design == session.state.design and panel.result.design.stroke == 1800.0
     set_design(session, outer_radius=1600.0)
     assert panel.job.busy
-    wait_for(lambda: not panel.job.busy, timeout=60, what="the recomputation")
+    wait(panel.job, timeout=60, what="the recomputation")
     assert panel.result.design.outer_radius == 1600.0 and panel.stale.content == ""
     core = constant_orientation_workspace(session.state.design, session.state.pose[3:], int(FAST))
     assert panel.result.workspace.volume == core.volume
@@ -336,7 +336,7 @@ def test_the_yaw_readout_is_the_cores_at_the_current_position(session):
     assert check_limits(DEFAULT, ends + [0, 0, 0, 0, 0, 1e-6] * np.array([[1], [-1]])).ok.all()
     assert not check_limits(DEFAULT, ends + [0, 0, 0, 0, 0, 1e-3] * np.array([[-1], [1]])).ok.any()
     # Only the position matters: turning the platform computes nothing new.
-    wait_for(lambda: not panel.job.busy, what="the yaw job to end")
+    wait(panel.job, what="the yaw job to end")
     session.view(PoseView).sliders[5].value = -10.0
     assert not panel.job.busy
 
