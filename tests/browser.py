@@ -170,8 +170,9 @@ def readout(page, label: str) -> float | None:
     return float(entries[int(k) - 1].rstrip(",")) if len(entries) >= int(k) else None
 
 
-def upload(page, path) -> None:
-    """Choose the file at ``path`` with the Replay tab's ``Open .ikd`` button."""
+def upload(page, file) -> None:
+    """Choose ``file`` with the Replay tab's ``Open .ikd`` button: a path, or a Playwright
+    file payload ({"name", "mimeType", "buffer"}) for a name no file on disk can have."""
     with page.expect_file_chooser() as chooser:
         page.get_by_role("button", name="Open .ikd", exact=True).click()
-    chooser.value.set_files(str(path))
+    chooser.value.set_files(file)

@@ -71,8 +71,7 @@ def test_a_copied_link_opens_the_same_state_in_a_second_page_of_its_own(ui, app,
     session.state.set_design(Design(950.0, 1550.0, 2000.0))
     session.state.set_pose([130.0, -60.0, 1750.0, 0.05, -0.08, 0.2])
     session.state.settle()
-    open_tab(page, "Analyse")
-    open_tab(page, "Dynamics")
+    open_tab(page, "Analyse", "Dynamics")
     code = session.state.design, session.state.pose.copy()
     # The link carries what the page's code box shows: the state's code once it has come.
     shared = encode_state(*code, session.state.tool)
@@ -165,8 +164,7 @@ def test_every_mode_shows_one_row_of_tabs_and_its_first_control_without_scrollin
 
 def test_the_analysis_tabs_draw_their_results(ui):
     page, session = ui
-    open_tab(page, "Analyse")
-    open_tab(page, "Workspace")
+    open_tab(page, "Analyse", "Workspace")
     workspace = session.view(WorkspaceView)
     workspace.resolution.value = "24"
     page.get_by_role("button", name="Compute workspace").click()
@@ -186,8 +184,7 @@ def test_the_analysis_tabs_draw_their_results(ui):
     wait_for(lambda: session.view(DynamicsView).result is not None, what="the dynamics")
     wait_for(lambda: "Computed" in body(page), what="the results")
     wait_for(lambda: page.locator(".uplot-container canvas").count() >= 2, what="the plots")
-    open_tab(page, "Explore")
-    open_tab(page, "Actuators")
+    open_tab(page, "Explore", "Actuators")
     panel = session.view(ActuatorsView)
     thumb = (
         page.locator("label", has_text="Piston 2")

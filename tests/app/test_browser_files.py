@@ -43,8 +43,7 @@ def test_sample_data_and_save_download_an_ikd_file(ui, tmp_path):
 
 def test_an_uploaded_recording_replays_and_a_malformed_one_is_refused(ui, tmp_path):
     page, session = ui
-    open_tab(page, "Data")
-    open_tab(page, "Replay")
+    open_tab(page, "Data", "Replay")
     poses = np.array(
         [DEFAULT.reset_pose + [20.0 * i, -10.0 * i, 0, 0, 0, 0.01 * i] for i in range(8)]
     )
@@ -77,16 +76,13 @@ def test_an_uploaded_recording_replays_and_a_malformed_one_is_refused(ui, tmp_pa
 def test_a_hostile_file_name_is_shown_as_text_and_inline_script_is_blocked(ui, open_session):
     page, session = ui
     errors = open_session[2]
-    open_tab(page, "Data")
-    open_tab(page, "Replay")
+    open_tab(page, "Data", "Replay")
     rows = sample_rows(
         np.zeros(1), DEFAULT.reset_pose[None], inverse_kinematics(DEFAULT, DEFAULT.reset_pose)[None]
     )
     name = '<iframe srcdoc="<script>parent.pwned=1</script>"></iframe>ok.ikd'
-    with page.expect_file_chooser() as chooser:
-        page.get_by_role("button", name="Open .ikd", exact=True).click()
-    chooser.value.set_files(
-        {"name": name, "mimeType": "text/plain", "buffer": format_ikd(DEFAULT, rows).encode()}
+    upload(
+        page, {"name": name, "mimeType": "text/plain", "buffer": format_ikd(DEFAULT, rows).encode()}
     )
     wait_for(lambda: name in body(page), what="the name, as text")
     assert page.locator("iframe").count() == 0
@@ -103,8 +99,7 @@ def test_a_hostile_file_name_is_shown_as_text_and_inline_script_is_blocked(ui, o
 
 def test_an_upload_over_the_cap_is_refused_before_the_server_holds_it(ui, app, tmp_path):
     page, session = ui
-    open_tab(page, "Data")
-    open_tab(page, "Replay")
+    open_tab(page, "Data", "Replay")
     huge = tmp_path / "huge.ikd"
     with huge.open("wb") as f:
         f.truncate(60 * 2**20)
