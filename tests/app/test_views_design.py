@@ -140,7 +140,7 @@ def test_runs_of_two_sessions_take_turns_on_one_engine(make_session, shared, cor
     assert start(second)
     wait_for(lambda: "Waiting in line: 1 optimisation ahead" in second.status.content)
     second.cancel()
-    wait(second.job, what="the second run to leave the line")
+    wait(second.job, timeout=20, what="the second run to leave the line")
     assert second.result is None and second.status.content.startswith("Cancelled while waiting")
     assert first.job.busy
     # Once the first run ends, the next in line runs, to the same front as on its own.

@@ -72,7 +72,7 @@ def press(button) -> None:
 
 
 def finished(view) -> None:
-    wait(view.job, what="the render job")
+    wait(view.job, timeout=20, what="the render job")
 
 
 def gif_frames(data: bytes) -> list[np.ndarray]:

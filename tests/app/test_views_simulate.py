@@ -234,7 +234,7 @@ def test_one_simulation_runs_at_a_time_and_a_waiting_run_says_so(session, monkey
         assert panel.job.busy and panel.state.simulation.result is None
         # A waiting run can be cancelled: it never runs.
         press(panel.cancel_button)
-    wait(MUJOCO, what="the turn")
+    wait(MUJOCO, timeout=20, what="the turn")
     assert panel.state.simulation.result is None and not overlaps
     # Another session's simulation (the same job function, on a thread of its own) and
     # this one, started together, never step at the same time.

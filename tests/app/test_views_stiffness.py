@@ -256,7 +256,7 @@ def test_the_map_colours_follow_the_cores_stiffness_map_on_the_workspaces_slice(
     assert si_text(v.max(), "N/m") in view.legend.content
     # Softer motors: recomputed with them.
     typed(session, session.view(StiffnessView).boxes["motor"], 2e7)
-    wait(view.job, what="the map")
+    wait(view.job, timeout=20, what="the map")
     soft = stiffness_map(
         DEFAULT,
         ActuatorStiffness(2e7, DEFAULT_PISTON_STIFFNESS),
@@ -275,7 +275,7 @@ def test_a_new_workspace_cancels_the_old_map(session):
     compute_workspace(session, DEFAULT.reset_pose)
     first = session.state.workspace
     view.toggle.value = True
-    wait(view.job, what="the map")
+    wait(view.job, timeout=20, what="the map")
     assert view.source is first and view.cloud is not None
     # Another workspace: the same grid at another orientation.
     other = replace(first, orientation=np.radians([0.0, 0.0, 20.0]))
@@ -285,7 +285,7 @@ def test_a_new_workspace_cancels_the_old_map(session):
         assert view.job.busy
         session.state.set_workspace(DEFAULT, other)
         assert view.cloud is None and view.map is None  # the old map is gone at once
-    wait(view.job, what="the new map")
+    wait(view.job, timeout=20, what="the new map")
     assert view.source is other and view.progress.value == 100.0
     np.testing.assert_array_equal(view.map.axes[0], other.axes[0])
     np.testing.assert_array_equal(view.map.orientation, other.orientation)

@@ -336,7 +336,7 @@ def test_the_yaw_readout_is_the_cores_at_the_current_position(session):
     assert check_limits(DEFAULT, ends + [0, 0, 0, 0, 0, 1e-6] * np.array([[1], [-1]])).ok.all()
     assert not check_limits(DEFAULT, ends + [0, 0, 0, 0, 0, 1e-3] * np.array([[-1], [1]])).ok.any()
     # Only the position matters: turning the platform computes nothing new.
-    wait(panel.job, what="the yaw job to end")
+    wait(panel.job, timeout=20, what="the yaw job to end")
     session.view(PoseView).sliders[5].value = -10.0
     assert not panel.job.busy
 
