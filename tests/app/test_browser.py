@@ -40,6 +40,13 @@ def coloured_pixels(page) -> tuple[int, int]:
     return int(blue.sum()), int(green.sum())
 
 
+def has_scene_nodes(page, names: list[str]) -> bool:
+    """Whether the page's 3D scene holds a node of every name in ``names``."""
+    return page.evaluate(
+        f"() => {names!r}.every(n => window.__viserMutable.nodeRefFromName[n] !== undefined)"
+    )
+
+
 def test_the_page_loads_without_errors_and_draws_the_mechanism(ui):
     page, session = ui
     names = [
@@ -50,12 +57,7 @@ def test_the_page_loads_without_errors_and_draws_the_mechanism(ui):
         "/legs/parts",
         "/platform/balls",
     ]
-    wait_for(
-        lambda: page.evaluate(
-            f"() => {names!r}.every(n => window.__viserMutable.nodeRefFromName[n] !== undefined)"
-        ),
-        what="the mechanism's scene nodes",
-    )
+    wait_for(lambda: has_scene_nodes(page, names), what="the mechanism's scene nodes")
     with scene_in_sight(page):
         # Until its shaders are compiled, the view shows nothing of the mechanism.
         wait_for(lambda: min(coloured_pixels(page)) > 200, what="the mechanism's parts drawn")
@@ -170,12 +172,7 @@ def test_the_analysis_tabs_draw_their_results(ui):
     page.get_by_role("button", name="Compute workspace").click()
     wait_for(lambda: workspace.result is not None, timeout=60, what="the workspace")
     nodes = ["/workspace/points", "/workspace/surface", "/accuracy/ellipsoid"]
-    wait_for(
-        lambda: page.evaluate(
-            f"() => {nodes!r}.every(n => window.__viserMutable.nodeRefFromName[n] !== undefined)"
-        ),
-        what="the workspace and ellipsoid nodes",
-    )
+    wait_for(lambda: has_scene_nodes(page, nodes), what="the workspace and ellipsoid nodes")
     # Hidden again, as the shared page's later tests (a picture) expect the mechanism in view.
     page.get_by_role("checkbox", name="Show workspace").uncheck()
     wait_for(lambda: not workspace.show.value, what="the workspace hidden")
