@@ -26,6 +26,9 @@ def crowd():
     clients = [AppClient(app.port) for _ in range(CLIENTS + DEMOS)]
     for c in clients:
         assert c.wait(lambda c: c.value("Text", "Pistons") and ("Slider", "x") in c.uuids, 60)
+    # A page shows its readouts while its session is still being built; the app lists the
+    # session only once the build is done.
+    wait_for(lambda: len(app.sessions) == len(clients), what="every session to be listed")
     yield app, clients
     for c in clients:
         c.close()
@@ -83,6 +86,7 @@ def test_an_update_of_a_closed_tab_is_dropped_without_a_warning():
     try:
         client = AppClient(app.port)
         assert client.wait(lambda c: c.value("Text", "Pistons"), 60)
+        wait_for(lambda: app.sessions, what="the session to be listed")
         (session,) = app.sessions.values()
         readouts = session.view(ReadoutsView)
         client.close()
