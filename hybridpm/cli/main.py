@@ -1,45 +1,41 @@
 """The hybridpm command line: one sub-command per job.
 
-Sub-commands are registered by the ``register(subparsers)`` functions of their modules,
-listed in ``REGISTRARS``.  Bad input gives a one-line message on stderr and exit code 2.
+Sub-commands are registered by the ``register(subparsers)`` functions of their modules.
+``COMMANDS`` names the module of each, so that a run imports only the module of the command
+it runs: the modules of ``calibrate`` and ``optimize`` alone (scipy.optimize, numba, pymoo)
+would otherwise add about a second to every ``hybridpm ik``.  Help and a mistyped command
+load them all.  Bad input gives a one-line message on stderr and exit code 2.
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib
 import sys
 from importlib.metadata import PackageNotFoundError, version
 
-from . import (
-    calibration,
-    dynamics,
-    kinematics,
-    motion,
-    optimize,
-    render,
-    serve,
-    simulate,
-    stiffness,
-    synthesis,
-    tolerance,
-    workspace,
-)
 from .common import Parser, UsageError
 
-REGISTRARS = [
-    kinematics.register,
-    serve.register,
-    synthesis.register,
-    dynamics.register,
-    workspace.register,
-    calibration.register,
-    motion.register,
-    tolerance.register,
-    simulate.register,
-    optimize.register,
-    stiffness.register,
-    render.register,
-]
+#: The sub-commands in the order the help lists them, each with its module in this package.
+COMMANDS = {
+    "ik": "kinematics",
+    "fk": "kinematics",
+    "serve": "serve",
+    "synth": "synthesis",
+    "dynamics": "dynamics",
+    "workspace": "workspace",
+    "design-study": "workspace",
+    "calibrate": "calibration",
+    "check-trajectory": "motion",
+    "setpoints": "motion",
+    "tolerance": "tolerance",
+    "export-mjcf": "simulate",
+    "simulate": "simulate",
+    "optimize": "optimize",
+    "compile-kernels": "optimize",
+    "stiffness": "stiffness",
+    "render": "render",
+}
 
 _EPILOG = """\
 Lengths are in the design unit (mm unless --length-unit says otherwise), angles in
@@ -62,8 +58,9 @@ def package_version() -> str:
         return "unknown"
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The parser of every sub-command."""
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The parser of every sub-command, or of ``command``'s module alone when it is one of
+    ``COMMANDS``."""
     parser = Parser(
         prog="hybridpm",
         description="Kinematics, workspace, dynamics, design and simulation of the hybrid\n"
@@ -73,15 +70,19 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"hybridpm {package_version()}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
-    for register in REGISTRARS:
-        register(sub)
+    modules = [COMMANDS[command]] if command in COMMANDS else dict.fromkeys(COMMANDS.values())
+    for name in modules:
+        importlib.import_module(f".{name}", __package__).register(sub)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; returns the exit code."""
+    argv = sys.argv[1:] if argv is None else argv
+    # The top level has only flags, so the first word that is not one names the command.
+    command = next((word for word in argv if not word.startswith("-")), None)
     try:
-        args = build_parser().parse_args(argv)
+        args = build_parser(command).parse_args(argv)
         return args.run(args)
     except (UsageError, ValueError) as exc:
         return _fail(exc)

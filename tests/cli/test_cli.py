@@ -10,7 +10,7 @@ import pytest
 from support import DEFAULT, perturbed
 
 from hybridpm import Design, inverse_kinematics, leg_joints
-from hybridpm.cli.main import main
+from hybridpm.cli.main import COMMANDS, build_parser, main
 from hybridpm.io.designfile import write_design
 from hybridpm.kinematics.inverse import LIMIT_NAMES, sphere_angles
 from hybridpm.model.units import actuators_to_display, pose_from_display
@@ -184,3 +184,30 @@ def test_console_script_runs_as_a_program():
         check=True,
     )
     assert json.loads(proc.stdout)["pistons"] == [2000.0, 2000.0, 2000.0]
+
+
+def _choices(parser) -> list[str]:
+    (sub,) = (a for a in parser._actions if a.choices and a.dest == "command")
+    return list(sub.choices)
+
+
+def test_the_command_table_names_the_module_that_registers_each_command():
+    assert _choices(build_parser()) == list(COMMANDS)  # the help's order is the table's
+    for command, module in COMMANDS.items():
+        siblings = [c for c, m in COMMANDS.items() if m == module]
+        assert _choices(build_parser(command)) == siblings, command
+
+
+def test_a_command_imports_only_its_own_module():
+    # The optimiser's and the calibration's modules (numba, pymoo) would cost every ik.
+    script = "import sys; from hybridpm.cli.main import main; main(sys.argv[1:]); print(*sys.modules)"
+    argv = sh("ik --inner-radius 1000 --outer-radius 1500 --pose 0 0 2000 0 0 0 --json")
+    proc = subprocess.run(
+        [sys.executable, "-c", script, *argv], capture_output=True, text=True, check=True
+    )
+    *answer, loaded = proc.stdout.strip().split("\n")
+    assert json.loads("\n".join(answer))["pistons"] == [2000.0, 2000.0, 2000.0]
+    loaded = set(loaded.split())
+    assert "hybridpm.cli.kinematics" in loaded
+    others = {f"hybridpm.cli.{m}" for m in COMMANDS.values()} - {"hybridpm.cli.kinematics"}
+    assert not others & loaded and not {"numba", "pymoo"} & loaded
