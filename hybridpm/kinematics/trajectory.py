@@ -19,7 +19,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 
 from ..model.pose import as_batch, euler_rate_matrix
 from .jacobian import twist_from_pose_rate
@@ -272,6 +271,10 @@ def from_samples(times, poses, samples: int | None = None) -> Trajectory:
             "a trajectory may hold: resample it on fewer"
         )
     p[:, 3:] = np.unwrap(p[:, 3:], axis=0)
+    # Imported here: scipy.interpolate (and scipy.optimize, which it loads) would add about
+    # 0.4 s to every command line, and only a recorded trajectory is fitted with it.
+    from scipy.interpolate import CubicSpline
+
     spline = CubicSpline(t, p, axis=0)
     if samples is not None:
         t = _times(t[-1] - t[0], samples) + t[0]

@@ -199,7 +199,8 @@ def test_the_command_table_names_the_module_that_registers_each_command():
 
 
 def test_a_command_imports_only_its_own_module():
-    # The optimiser's and the calibration's modules (numba, pymoo) would cost every ik.
+    # The optimiser's and the calibration's modules (numba, pymoo) and scipy.optimize would
+    # cost every ik about a second.
     script = "import sys; from hybridpm.cli.main import main; main(sys.argv[1:]); print(*sys.modules)"
     argv = sh("ik --inner-radius 1000 --outer-radius 1500 --pose 0 0 2000 0 0 0 --json")
     proc = subprocess.run(
@@ -210,4 +211,4 @@ def test_a_command_imports_only_its_own_module():
     loaded = set(loaded.split())
     assert "hybridpm.cli.kinematics" in loaded
     others = {f"hybridpm.cli.{m}" for m in COMMANDS.values()} - {"hybridpm.cli.kinematics"}
-    assert not others & loaded and not {"numba", "pymoo"} & loaded
+    assert not others & loaded and not {"numba", "pymoo", "scipy.optimize"} & loaded
