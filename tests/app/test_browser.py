@@ -112,8 +112,11 @@ def test_a_copied_link_opens_the_same_state_in_a_second_page_of_its_own(ui, app,
         key = next(k for k, s in app.sessions.items() if s is opened)
     finally:
         other.close()
-    wait_for(lambda: key not in app.sessions, what="the closed tab's session to go")
-    assert opened.closed and not session.closed
+    # The app unlists the session, then closes it.
+    wait_for(
+        lambda: key not in app.sessions and opened.closed, what="the closed tab's session to go"
+    )
+    assert not session.closed
 
 
 #: For the mode shown: whether every row of tabs is one row, and where the mode's first
