@@ -116,14 +116,16 @@ class Animation:
         """Put back the pose, the replay's sample and the simulation time shown before
         (nothing once the session is closed or shows another construction)."""
         state = self.state
-        with state.changing():
+        try:
+            with state.changing():
+                if state.closed or state.design != self.design:
+                    return
+                if self._replay is not None and state.replay is self._replay:
+                    state.seek(float(self._replay.times[self._replay_index]))
+                sim = state.simulation
+                if self._sim_time is not None and sim.result is self._result and sim.playable:
+                    sim.seek(self._sim_time)
+                else:
+                    state.set_pose(self._pose, actuators=self._actuators, source="animation")
+        finally:
             self.ended.set()
-            if state.closed or state.design != self.design:
-                return
-            if self._replay is not None and state.replay is self._replay:
-                state.seek(float(self._replay.times[self._replay_index]))
-            sim = state.simulation
-            if self._sim_time is not None and sim.result is self._result and sim.playable:
-                sim.seek(self._sim_time)
-            else:
-                state.set_pose(self._pose, actuators=self._actuators, source="animation")
