@@ -343,7 +343,7 @@ class Job:
         with self._guard:
             self._generation += 1
             generation = self._running = self._generation
-        self._fraction = 0.0
+            self._fraction = 0.0
         threading.Thread(
             target=self._run, args=(generation, args), name=f"hybridpm-{self._name}", daemon=True
         ).start()
@@ -358,10 +358,15 @@ class Job:
 
     def _run(self, generation: int, args: tuple) -> None:
         def progress(done: float, total: float) -> None:
-            if not self._current(generation):
-                raise Cancelled
-            if self._progress is not None and total:
-                self._fraction = min(max(done / total, 0.0), 1.0)
+            shown = self._progress is not None and total
+            # Checked and written in one step: a start() in between resets the fraction,
+            # which a superseded computation must not raise again.
+            with self._guard:
+                if not self._current(generation):
+                    raise Cancelled
+                if shown:
+                    self._fraction = min(max(done / total, 0.0), 1.0)
+            if shown:
                 self._progress.request()
 
         try:
