@@ -169,4 +169,4 @@ def test_the_demonstration_moves_the_platform_and_a_double_click_stops_it(ui):
     stopped = session.state.pose.copy()
     page.wait_for_timeout(400)
     np.testing.assert_array_equal(session.state.pose, stopped)
-    assert "Stop demonstration (double-click)" in body(page)
+    wait_for(lambda: "Stop demonstration (double-click)" in body(page), what="the log line")

@@ -293,11 +293,12 @@ def test_a_player_keeps_its_speed_when_its_frames_run_late():
 
 
 def test_a_stopped_player_shows_no_more_frames(scheduler):
-    frames = []
-    player = Player(scheduler, owner(), lambda t: frames.append(t) or True, rate=100.0)
+    frames, o = [], owner()
+    player = Player(scheduler, o, lambda t: frames.append(t) or True, rate=100.0)
     player.start()
     wait_for(lambda: len(frames) > 3, what="some frames")
-    player.stop()
+    with o.lock:  # as the app stops one: a frame under way ends first
+        player.stop()
     n = len(frames)
     time.sleep(0.1)
     assert len(frames) == n and not player.running

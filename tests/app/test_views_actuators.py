@@ -137,8 +137,9 @@ def test_assembly_modes_are_drawn_as_ghosts_and_cleared(session):
     actuators = closed_form_ik(DEFAULT, session.state.pose)
     press(panel.modes_button)
     assert panel.modes_button.disabled and panel.search_bar.visible
-    wait_for(lambda: panel.ghosts.count, timeout=60, what="the assembly modes")
+    wait(panel.search, timeout=60, what="the assembly modes")  # busy until shown
     n = panel.ghosts.count
+    assert n > 0
     assert f"**{n + 1} assembly modes**" in panel.modes_text.content
     assert not panel.modes_button.disabled and not panel.search_bar.visible
     # Every ghost is another solution of the same inputs: by its frame in the scene.
@@ -307,7 +308,9 @@ def test_playing_to_the_end_draws_the_recorded_actuators(session):
         lambda: any("Replay of short.ikd finished" in line for line in session.state.log),
         what="the end",
     )
-    wait_for(lambda: not panel.play_button.disabled, what="the buttons back")
+    # The player stops with its end handled (buttons, slider and chart in one change).
+    wait_for(lambda: not session.state.replay_playing, what="the player to stop")
+    assert not panel.play_button.disabled
     t, *series = panel.chart.data
     np.testing.assert_allclose(t, rows[:, 0])
     np.testing.assert_allclose(np.array(series).T, rows[:, 7:13])

@@ -23,7 +23,7 @@ from app.views.construction import ConstructionView
 from app.views.figures import PLOT_SAMPLES, FiguresView
 from app.views.pose import PoseView
 from app.views.shapes import boundary_surface, exaggeration
-from app.views.workspace import MM3_PER_M3, YAW_STEPS, WorkspaceView, YawRangeView
+from app.views.workspace import MM3_PER_M3, YAW_INTERVAL, YAW_STEPS, WorkspaceView, YawRangeView
 from hybridpm import inverse_kinematics
 from hybridpm.analysis.accuracy import error_ellipsoid
 from hybridpm.analysis.limits import check_limits
@@ -325,6 +325,7 @@ def test_the_yaw_readout_is_the_cores_at_the_current_position(session):
         lambda: panel.yaw is not None and np.array_equal(panel.yaw[0], pose[:3]),
         what="the yaw range here",
     )
+    wait(panel.job, timeout=20, what="the yaw range shown")  # busy until its text is written
     yr = yaw_range(DEFAULT, pose[:3], steps=YAW_STEPS)
     assert panel.yaw[1] == yr and not yr.full
     finest = yaw_range(DEFAULT, pose[:3])  # the core's default: machine precision
@@ -335,10 +336,14 @@ def test_the_yaw_readout_is_the_cores_at_the_current_position(session):
     ends = np.array([[*pose[:3], 0.0, 0.0, yaw] for yaw in (yr.low, yr.high)])
     assert check_limits(DEFAULT, ends + [0, 0, 0, 0, 0, 1e-6] * np.array([[1], [-1]])).ok.all()
     assert not check_limits(DEFAULT, ends + [0, 0, 0, 0, 0, 1e-3] * np.array([[-1], [1]])).ok.any()
-    # Only the position matters: turning the platform computes nothing new.
-    wait(panel.job, timeout=20, what="the yaw job to end")
+    # Only the position matters: turning the platform computes nothing new (its request
+    # comes through a coalescer, after at most one YAW_INTERVAL).
+    shown = panel.yaw
     session.view(PoseView).sliders[5].value = -10.0
-    assert not panel.job.busy
+    session.state.settle()
+    time.sleep(2 * YAW_INTERVAL)
+    wait(panel.job, timeout=20, what="the yaw job to end")
+    assert panel.yaw is shown
 
 
 def test_the_plots_are_the_inverse_kinematics_over_roll_and_z(session):
