@@ -1,4 +1,5 @@
-"""Inverse-dynamics throughput over a 10,000-sample trajectory; target >= 50,000 samples/s.
+"""Inverse-dynamics throughput over a 10,000-sample trajectory; target >= 50,000 samples/s
+for Newton-Euler.
 
 Run by hand: ``python benchmarks/bench_dynamics.py``.  Both formulations are timed on the
 thesis model (platform, payload, input links) and with leg bodies added; the baseline, a
@@ -51,10 +52,15 @@ def main() -> None:
                 lambda mp=mp, method=method: inverse_dynamics(DESIGN, mp, traj, method=method)
             )
             rate = SAMPLES / seconds
-            verdict = "meets" if rate >= TARGET else "MISSES"
+            # The target is Newton-Euler's, the default formulation; Lagrange-Euler
+            # is its independent cross-check.
+            if method == "newton-euler":
+                verdict = ("meets" if rate >= TARGET else "MISSES") + f" {TARGET:,}"
+            else:
+                verdict = "cross-check, no target"
             print(
                 f"{label:<16} {method:<13} {rate:>12,.0f} samples/s  "
-                f"({seconds * 1e3:6.1f} ms, x{rate / baseline:,.0f} the loop; {verdict} {TARGET:,})"
+                f"({seconds * 1e3:6.1f} ms, x{rate / baseline:,.0f} the loop; {verdict})"
             )
 
 
