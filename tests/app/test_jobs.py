@@ -119,7 +119,8 @@ def test_a_coalescer_calls_at_a_modest_rate_and_ends_on_the_last_request():
 
 
 def test_background_calls_wait_for_a_users_change_and_others_do_not(scheduler, monkeypatch):
-    monkeypatch.setattr(jobs, "YIELD_LIMIT", 0.6)
+    # The limit leaves 0.7 s for this thread to be late on a busy host after its 0.3 s.
+    monkeypatch.setattr(jobs, "YIELD_LIMIT", 1.0)
     ran: dict[str, float] = {}
 
     def mark(name):
@@ -132,13 +133,13 @@ def test_background_calls_wait_for_a_users_change_and_others_do_not(scheduler, m
         time.sleep(0.3)
         assert "timer" in ran and "frame" not in ran  # the frame is held while it runs
     wait_for(lambda: "frame" in ran, what="the frame once the change is done")
-    assert 0.3 <= ran["frame"] < 0.6
+    assert 0.3 <= ran["frame"] < 1.0
     # A change that does not end holds a frame back only so long.
     with scheduler.interactive():
         start = time.monotonic()
         scheduler.call_at(scheduler.clock(), mark("late"), background=True)
         wait_for(lambda: "late" in ran, timeout=5, what="the frame anyway")
-    assert ran["late"] >= 0.55
+    assert ran["late"] >= 0.95
 
 
 def test_a_users_request_comes_sooner_than_a_pending_motions(scheduler):

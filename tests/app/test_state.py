@@ -212,13 +212,16 @@ def test_readouts_follow_every_users_change_and_a_motion_ten_times_a_second(stat
         state.set_pose(DEFAULT.reset_pose + [x, 0, 0, 0, 0, 0])
         assert shown[-1][0] == "user" and shown[-1][1][0] == x
     shown.clear()
+    start = time.monotonic()
     assert state.start_demo()
     wait_for(lambda: state.demo_player.frames >= 45, what="1.5 s of demonstration frames")
     state.stop_demo("test")
-    frames = state.demo_player.frames
+    elapsed, frames = time.monotonic() - start, state.demo_player.frames
     wait_for(lambda: np.array_equal(shown[-1][1], state.pose), what="the last frame shown")
     assert {source for source, _ in shown} == {"motion"}
-    assert frames / 6 <= len(shown) <= frames / 2  # every 0.1 s at 30 frames a second
+    # Every 0.1 s at most (by the clock, however many frames a busy host managed), with the
+    # first and the last frame's own; and not much less often than every third frame.
+    assert frames / 6 <= len(shown) <= elapsed / 0.1 + 2
     state.set_pose(DEFAULT.reset_pose + [0, 30.0, 0, 0, 0, 0], source="replay")
     state.settle()  # shown now, in this thread
     assert shown[-1][1][1] == 30.0
