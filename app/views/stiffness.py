@@ -63,13 +63,15 @@ def si_text(value: float, unit: str, digits: int = 3) -> str:
     return f"{rounded / factor:.{digits}g} {prefix}{unit}"
 
 
-def vector_text(values, unit: str) -> str:
-    """A 3-vector (SI) with one prefix for its largest component: "(0.06, 0.01, -3.35) µm"."""
+def vector_text(values, unit: str, like=None) -> str:
+    """A 3-vector (SI) with one prefix for its largest component: "(0.06, 0.01, -3.35) µm";
+    or for the largest of ``like`` (when not all zero), so that rows compare at a glance."""
     v = np.asarray(values, dtype=float)
     largest = float(np.max(np.abs(v)))
     if not math.isfinite(largest):
         return "not defined"
-    factor, prefix = _prefix(largest)
+    reference = 0.0 if like is None else float(np.max(np.abs(like)))
+    factor, prefix = _prefix(reference if math.isfinite(reference) and reference else largest)
     return "(" + ", ".join(f"{c / factor + 0.0:.3g}" for c in v) + f") {prefix}{unit}"
 
 
@@ -168,7 +170,8 @@ def principal_text(r: StiffnessReadout, length: float) -> str:
         ("linear estimate", tidy(r.deflection_linear, length, scale)),
         ("exact - linear", tidy(r.deflection - r.deflection_linear, length, scale)),
     ):
-        lines.append(f"**{name}**: {vector_text(d[:3], 'm')}, {vector_text(d[3:], 'rad')}")
+        moved, turned = vector_text(d[:3], "m", exact[:3]), vector_text(d[3:], "rad", exact[3:])
+        lines.append(f"**{name}**: {moved}, {turned}")
     return "  \n".join(lines)
 
 

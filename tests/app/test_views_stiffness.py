@@ -6,6 +6,7 @@ the ellipsoid, the core's map on the workspace's grid."""
 from __future__ import annotations
 
 import math
+import re
 import time
 from dataclasses import replace
 
@@ -132,6 +133,40 @@ def test_bad_stiffness_inputs_name_the_field_and_keep_the_previous_values(sessio
     assert "Ellipsoid load must be a finite number > 0 N, got -5" in session.state.log[-1]
     assert tab.load == DEFAULT_ELLIPSOID_LOAD == tab.load_box.value
     tab.show_ellipsoid.value = False
+
+
+#: Powers of ten of the SI prefixes the texts use, for reading them back.
+PREFIX_POWERS = {"G": 9, "M": 6, "k": 3, "": 0, "m": -3, "µ": -6, "n": -9}
+
+
+def test_the_deflection_rows_share_the_exact_deflections_prefix_and_read_back(session):
+    tab = session.view(StiffnessView)
+    typed(session, session.view(DynamicsView).mass_handles["payload_mass"], 300.0)
+    typed(session, session.view(DynamicsView).mass_handles["payload_offset"], (400.0, 0, 100.0))
+    for pose in random_poses(DEFAULT, 3, seed=11):
+        go(session, pose)
+        r = session.state.stiffness_readout
+        rows = {
+            name: (np.array([float(c) for c in numbers.split(", ")]), prefix)
+            for name, numbers, prefix in re.findall(
+                r"\*\*(Deflection|linear estimate|exact - linear)\*\*: \(([^)]*)\) (\S?)m,",
+                tab.principal.content,
+            )
+        }
+        assert len(rows) == 3
+        # One prefix, that of the exact deflection's largest component (its power of ten).
+        largest = float(np.max(np.abs(r.deflection[:3])))
+        power = 3 * math.floor(math.log10(largest) / 3)
+        assert {p for _, p in rows.values()} == {p for p, k in PREFIX_POWERS.items() if k == power}
+        for name, truth in (
+            ("Deflection", r.deflection[:3]),
+            ("linear estimate", r.deflection_linear[:3]),
+            ("exact - linear", r.deflection[:3] - r.deflection_linear[:3]),
+        ):
+            shown, prefix = rows[name]
+            unit = 10.0 ** PREFIX_POWERS[prefix]
+            # Three significant digits of the largest component in that unit.
+            assert np.abs(shown - truth / unit).max() <= 0.006 * largest / unit, name
 
 
 def drawn_ellipsoid(tab) -> np.ndarray:
