@@ -63,7 +63,7 @@ def si_text(value: float, unit: str, digits: int = 3) -> str:
     return f"{rounded / factor:.{digits}g} {prefix}{unit}"
 
 
-def vector_text(values, unit: str, like=None) -> str:
+def vector_text(values, unit: str, like: np.ndarray | None = None) -> str:
     """A 3-vector (SI) with one prefix for its largest component: "(0.06, 0.01, -3.35) µm";
     or for the largest of ``like`` (when not all zero), so that rows compare at a glance."""
     v = np.asarray(values, dtype=float)
