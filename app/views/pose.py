@@ -88,9 +88,13 @@ class PoseView(View):
 
     def show(self) -> None:
         """Put the sliders at the current pose, or command in the tool frame (within their
-        ranges)."""
-        for slider, value in zip(self.sliders, pose_to_display(self.state.command), strict=True):
-            self.bind.follow(slider, min(max(float(value), slider.min), slider.max))
+        ranges); sliders that already give it keep what was typed (degrees read back from
+        radians can differ in the last digit: a typed 3 would come back as 3.0)."""
+        command = self.state.command
+        given = pose_from_display([s.value for s in self.sliders]) == command
+        for slider, value, keep in zip(self.sliders, pose_to_display(command), given, strict=True):
+            if not keep:
+                self.bind.follow(slider, min(max(float(value), slider.min), slider.max))
 
     def _show_tool(self) -> None:
         self.tool_note.visible = self.state.tool is not None

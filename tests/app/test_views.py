@@ -91,6 +91,23 @@ def test_sessions_of_one_design_draw_its_parts_built_once(make_session, monkeypa
     np.testing.assert_allclose(joints.vertices, original(DEFAULT).vertices, rtol=1e-6)
 
 
+def test_a_typed_angle_stays_as_typed_and_other_poses_show_in_degrees(session):
+    pose_view = session.view(PoseView)
+    # Degrees read back from radians differ in the last digit for these: 3.0000000000000004.
+    typed_values = [3.0, -3.0, 6.0]
+    assert all(math.degrees(math.radians(v)) != v for v in typed_values)
+    for slider, v in zip(pose_view.sliders[3:], typed_values, strict=True):
+        slider.value = v
+    assert [s.value for s in pose_view.sliders[3:]] == typed_values
+    np.testing.assert_array_equal(session.state.pose[3:], np.radians(typed_values))
+    # A pose from elsewhere (the state's, not typed) shows as its degrees.
+    pose = DEFAULT.reset_pose + [10.0, 0, 0, math.radians(4.0), 0.01, -0.02]
+    session.state.set_pose(pose)
+    assert [s.value for s in pose_view.sliders] == [10.0, 0.0, DEFAULT.reset_pose[2]] + [
+        math.degrees(a) for a in pose[3:]
+    ]
+
+
 def test_a_pose_beyond_a_sliders_range_or_not_finite_is_refused(session, recorded):
     pose_view = session.view(PoseView)
     pose_view.sliders[0].value = 120.0
