@@ -159,10 +159,15 @@ def main() -> None:
         before["change_best_ms"] + before["settled_best_ms"]
     )
     print(
-        f"ratio now / before (best rounds): pose change {ratio:.2f}, pose change + analyses "
-        f"{both:.2f} (target: at most 1, and a pose change at most {TARGET_MS:g} ms median: "
+        f"ratio now / before (best rounds): pose change {ratio:.2f} (target at most 1: "
+        f"{'met' if ratio <= 1 else 'NOT met'}); pose change + settled analyses {both:.2f} (no "
+        "target: the analyses, at most every 0.1 s on the timer thread, now include more, the "
+        "stiffness readout among them)"
+    )
+    print(
+        f"a pose change at most {TARGET_MS:g} ms median: "
         f"{'met' if now['change_best_ms'] <= TARGET_MS else 'NOT met'} in the best round, "
-        f"{'met' if now['change_median_ms'] <= TARGET_MS else 'NOT met'} over the whole run)"
+        f"{'met' if now['change_median_ms'] <= TARGET_MS else 'NOT met'} over the whole run"
     )
 
 
