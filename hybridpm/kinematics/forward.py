@@ -34,7 +34,6 @@ from .jacobian import (
 #: Residual tolerance of a converged solve, relative to the characteristic length.
 RESIDUAL_TOL = 1e-12
 MAX_ITERATIONS = 50
-_ROWS = np.arange(6)
 #: Largest Newton step, in characteristic lengths and in radians, to stay in the basin.
 _MAX_STEP = 0.5
 
@@ -218,12 +217,12 @@ def _newton_one(
     pistons = [L - o for L, o in zip(act[3:].tolist(), offsets[3:], strict=True)]
     # Plane normals n and in-plane directions w of the motor legs (see motor_normals).
     normals, inplane = [], []
-    for theta, e1, e2 in zip(
+    for theta, (a0, a1, a2), (b0, b1, b2) in zip(
         motors, data.act_tangents[:3].tolist(), data.act_normals[:3].tolist(), strict=True
     ):
         st, ct = math.sin(theta), math.cos(theta)
-        normals.append(tuple(ct * b - st * a for a, b in zip(e1, e2, strict=True)))
-        inplane.append(tuple(ct * a + st * b for a, b in zip(e1, e2, strict=True)))
+        normals.append((ct * b0 - st * a0, ct * b1 - st * a1, ct * b2 - st * a2))
+        inplane.append((ct * a0 + st * b0, ct * a1 + st * b1, ct * a2 + st * b2))
     legs = list(zip(data.act_platform.tolist(), data.act_base.tolist(), strict=True))
     pose = start.tolist()
     iterations, residual = 0, math.inf
@@ -277,16 +276,25 @@ def _newton_one(
             leg[0] * w[0] + leg[1] * w[1] + leg[2] * w[2]
             for leg, w in zip(lvec[:3], inplane, strict=True)
         ]
-        jx = np.concatenate([dirs, moments], axis=1)
-        jx_h = jx.copy()
-        jx_h[:, 3:] /= length
-        # The common case decided without the batch machinery; the rest as in the batch.
-        lu, piv, _ = dgetrf(jx_h)
-        det = float(np.prod(np.diag(lu))) * (-1.0) ** int(np.count_nonzero(piv != _ROWS))
-        regular = min(jq) >= SINGULARITY_TOL * length and surely_regular(
-            det, float(np.einsum("ij,ij->", jx_h, jx_h)), SINGULARITY_TOL
+        # The common case decided without the batch machinery, in plain floats where numpy's
+        # per-call cost is most of the work; the rest as in the batch.
+        jx_h = np.array(
+            [
+                (*d, m[0] / length, m[1] / length, m[2] / length)
+                for d, m in zip(dirs, moments, strict=True)
+            ]
         )
-        status = "converged" if regular else str(_outcomes(jx[None], np.array(jq)[None], length)[0])
+        lu, piv, _ = dgetrf(jx_h)
+        swaps = sum(p != k for k, p in enumerate(piv.tolist()))
+        det = math.prod(lu.diagonal().tolist()) * (-1.0) ** swaps
+        frobenius_sq = float(np.vdot(jx_h, jx_h))
+        if min(jq) >= SINGULARITY_TOL * length and surely_regular(
+            det, frobenius_sq, SINGULARITY_TOL
+        ):
+            status = "converged"
+        else:
+            jx = np.concatenate([dirs, moments], axis=1)
+            status = str(_outcomes(jx[None], np.array(jq)[None], length)[0])
     if status != "converged":
         return FKResult(np.full(6, np.nan), False, iterations, residual, status)
     # Angles wrapped into [-pi, pi) as by wrap_angle.

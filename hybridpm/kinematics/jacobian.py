@@ -260,6 +260,10 @@ def surely_regular(det, frobenius_sq, tol: float):
     sigma_min >= |det| / sigma_max^5 and sigma_max <= |J|_F, so |det| >= tol |J|_F^6
     is enough.
     """
+    if type(det) is float and type(frobenius_sq) is float:  # not numpy's, which would warn
+        # One matrix (the live FK step): plain floats, where errstate alone costs 5 us; a
+        # product that overflows is inf, as in numpy.
+        return abs(det) >= tol * (frobenius_sq * frobenius_sq * frobenius_sq)
     with np.errstate(invalid="ignore", over="ignore"):
         return np.abs(det) >= tol * np.asarray(frobenius_sq) ** 3
 

@@ -242,7 +242,7 @@ class Design:
     def check_extent(self, name: str, values) -> None:
         """``ValueError`` naming ``name`` when a length of ``values`` (any shape) is larger
         than :attr:`max_extent` in size."""
-        size = float(np.max(np.abs(values), initial=0.0))
+        size = float(np.abs(values).max(initial=0.0))  # the method: half np.max's cost
         if size > self.max_extent:
             raise ValueError(
                 f"{name} must be at most {self.max_extent:g} in size ({MAX_LENGTH_RATIO:g} times "

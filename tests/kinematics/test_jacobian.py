@@ -30,6 +30,7 @@ from hybridpm.kinematics.jacobian import (
     motor_normals,
     pose_rate_from_twist,
     singularity_codes,
+    surely_regular,
     twist_from_pose_rate,
 )
 from hybridpm.model.legs import ACTUATOR_LEGS
@@ -293,3 +294,21 @@ def test_singularity_codes_of_real_poses_are_the_same_one_by_one_and_in_a_batch(
     np.testing.assert_array_equal(
         batch, _codes_by_definition(jx, jq[:, :3], length, SINGULARITY_TOL)
     )
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.floats(-12, 3), st.sampled_from([1e-8, 1e-3, 0.1]))
+def test_surely_regular_is_sure_and_the_same_for_one_matrix_and_a_batch(seed, log_scale, tol):
+    rng = np.random.default_rng(seed)
+    m = rng.normal(size=(6, 6)) * 10.0**log_scale
+    m[0] *= rng.choice([1.0, 1e-6, 0.0])  # near singular or singular now and then
+    det, frobenius_sq = float(np.linalg.det(m)), float(np.sum(m * m))
+    one = surely_regular(det, frobenius_sq, tol)
+    assert isinstance(one, bool)
+    assert one == bool(surely_regular(np.array([det]), np.array([frobenius_sq]), tol)[0])
+    if one:  # independent route: the singular values
+        s = np.linalg.svd(m, compute_uv=False)
+        assert s[-1] >= tol * s[0]
+    # Not finite or overflowing: never sure.
+    assert not surely_regular(float("nan"), frobenius_sq, tol)
+    assert not surely_regular(det, 1e200, tol)
