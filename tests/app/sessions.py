@@ -5,6 +5,11 @@ from __future__ import annotations
 from browser import wait_for
 
 
+def press(button) -> None:
+    """A click: viser runs a button's callbacks when its value is set."""
+    button.value = True
+
+
 def typed(session, handle, value) -> None:
     """A value typed into a box, applied once the typing pauses."""
     handle.value = value

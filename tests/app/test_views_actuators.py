@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 import viser.transforms as vtf
 from browser import wait_for
-from sessions import wait
+from sessions import press, wait
 from support import DEFAULT
 
 from app.views.actuators import ActuatorsView
@@ -40,11 +40,6 @@ def ik_from_frame(design: Design, R: np.ndarray, t: np.ndarray) -> np.ndarray:
     ]
     pistons = [float(np.linalg.norm(anchors[v] - design.base_points[v])) for v in (1, 3, 5)]
     return np.array(motors + pistons)
-
-
-def press(button) -> None:
-    """A click: viser runs a button's callbacks when its value is set."""
-    button.value = True
 
 
 def test_moving_a_piston_moves_the_platform_and_the_pose_sliders_follow(session):

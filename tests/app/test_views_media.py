@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from browser import wait_for
 from PIL import Image
-from sessions import wait
+from sessions import press, wait
 from support import DEFAULT
 
 from app.session import Session
@@ -64,11 +64,6 @@ def studio(make_session, recorded):
     browser = StubBrowser()
     browser.session = make_session(render=browser)
     return browser.session, browser, recorded
-
-
-def press(button) -> None:
-    """A click: viser runs a button's callbacks when its value is set."""
-    button.value = True
 
 
 def finished(view) -> None:

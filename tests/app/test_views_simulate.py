@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from browser import FakeClock, wait_for
 from scipy.spatial.transform import Rotation
-from sessions import typed, wait
+from sessions import press, typed, wait
 from support import DEFAULT, perturbed
 from viser.transforms import SO3
 
@@ -46,11 +46,6 @@ SERIES = (
     "orientation_error",
     "constraint_gap",
 )
-
-
-def press(button) -> None:
-    """A click: viser runs a button's callbacks when its value is set."""
-    button.value = True
 
 
 def set_up(panel, spec="circle:100:0.4", samples=81, **controls) -> None:
