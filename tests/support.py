@@ -1,6 +1,9 @@
-"""Shared test data: the thesis designs, random well-posed poses, perturbed machines."""
+"""Shared test data: the thesis designs, random well-posed poses, perturbed machines; and the
+checks of a triangle surface (closed and oriented, the volume it encloses)."""
 
 from __future__ import annotations
+
+from collections import Counter
 
 import numpy as np
 from hypothesis import assume
@@ -112,3 +115,17 @@ def zero_length_cases(draw):
         )
     leg = draw(st.integers(0, 5))
     return design, leg, zero_length_pose(design, leg)
+
+
+def enclosed_volume(vertices: np.ndarray, faces: np.ndarray) -> float:
+    """The volume a closed, outward-oriented triangle surface encloses (divergence theorem)."""
+    a, b, c = (vertices[faces[:, k]] for k in range(3))
+    return float(np.einsum("ij,ij->i", a, np.cross(b, c)).sum() / 6.0)
+
+
+def assert_closed_and_oriented(faces: np.ndarray) -> None:
+    """Every directed edge a->b is matched by as many b->a: closed, consistently oriented."""
+    edges = Counter(
+        map(tuple, np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]))
+    )
+    assert all(edges[(b, a)] == count for (a, b), count in edges.items())

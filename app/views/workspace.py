@@ -4,7 +4,8 @@
   at the current orientation (:func:`hybridpm.analysis.workspace.constant_orientation_workspace`)
   in a background job with a progress bar, and draws it under ``/workspace``: a
   semi-transparent surface through the boundary of the reachable grid nodes and a point
-  cloud of those boundary nodes (every one of them passes the limit checks).
+  cloud of those boundary nodes (every one of them passes the limit checks); *Save surface
+  (STL)* downloads the surface drawn, in mm.
 - The yaw range reachable with roll = pitch = 0 at the current position
   (:func:`hybridpm.analysis.orientation.yaw_range`), recomputed in the background when the
   position or the construction moves.
@@ -21,11 +22,12 @@ import viser
 from hybridpm.analysis.limits import LEG_RADIUS_PER_STROKE
 from hybridpm.analysis.orientation import YawRange, yaw_range
 from hybridpm.analysis.workspace import PositionWorkspace, constant_orientation_workspace
+from hybridpm.analysis.workspace_surface import boundary_nodes, workspace_surface
+from hybridpm.io.meshfile import mesh_bytes
 from hybridpm.model.design import Design
 
 from ..jobs import Coalescer, Job
 from .base import View
-from .shapes import boundary_nodes, boundary_surface
 
 RESOLUTIONS = ("24", "32", "48", "64", "96", "128")
 DEFAULT_RESOLUTION = "48"
@@ -47,6 +49,8 @@ YAW_INTERVAL = 0.3
 YAW_STEPS = 24
 #: Cubic millimetres per cubic metre.
 MM3_PER_M3 = 1e9
+#: The file the workspace's surface downloads as (binary STL, in mm).
+SURFACE_FILE = "workspace.stl"
 INTRO = (
     "Positions the platform can reach with the orientation of the *Pose* tab: actuator "
     "and joint limits, and legs as cylinders of radius stroke/"
@@ -62,10 +66,11 @@ class WorkspaceResult:
     design : Design
     workspace : PositionWorkspace
     vertices, faces : arrays (V, 3), (F, 3)
-        The surface (:func:`~app.views.shapes.boundary_surface`); empty for an empty
-        workspace.
+        The surface (:func:`~hybridpm.analysis.workspace_surface.workspace_surface`); empty
+        for an empty workspace.
     points : array (M, 3)
-        The boundary grid nodes (:func:`~app.views.shapes.boundary_nodes`), all reachable.
+        The boundary grid nodes (:func:`~hybridpm.analysis.workspace_surface.boundary_nodes`),
+        all reachable.
     seconds : float
         Computing time.
     """
@@ -75,10 +80,7 @@ class WorkspaceResult:
         ws = workspace
         idx = np.nonzero(boundary_nodes(ws.inside))
         self.points = np.stack([ws.axes[k][idx[k]] for k in range(3)], axis=1)
-        if len(self.points):
-            self.vertices, self.faces = boundary_surface(ws.inside, ws.axes)
-        else:
-            self.vertices, self.faces = np.zeros((0, 3)), np.zeros((0, 3), dtype=int)
+        self.vertices, self.faces = workspace_surface(ws)
 
 
 def degrees_text(rpy) -> str:
@@ -162,6 +164,13 @@ class WorkspaceView(View):
             self.progress = gui.add_progress_bar(0.0, animated=True, visible=False)
             self.summary = gui.add_markdown("")
             self.stale = gui.add_markdown("")
+            self.save_button = gui.add_button(
+                "Save surface (STL)",
+                icon=viser.Icon.DOWNLOAD,
+                disabled=True,
+                hint="the surface drawn, in mm, for CAD and mesh tools",
+            )
+            self.bind.on_click(self.save_button, self.save_surface)
         self.frame = self.scene.add_frame("/workspace", show_axes=False)
         self.surface = self.cloud = None
         self.job = Job(
@@ -221,6 +230,7 @@ class WorkspaceView(View):
         self.progress.value = 100.0
         self.progress.animated = False
         self.compute_button.disabled = False
+        self.save_button.disabled = not len(result.faces)
         ws = result.workspace
         self.state.say(
             f"Workspace: volume {ws.volume / MM3_PER_M3:.4g} m³ ± {ws.volume_error / MM3_PER_M3:.2g}"
@@ -231,6 +241,15 @@ class WorkspaceView(View):
         self.progress.visible = False
         self.compute_button.disabled = False
         self.state.warn("Workspace not computed", str(exc))
+
+    def save_surface(self) -> None:
+        """Download the drawn workspace's surface as :data:`SURFACE_FILE`."""
+        r = self.result
+        if r is None or not len(r.faces):
+            self.state.warn("No surface to save", "compute a workspace that is not empty first")
+            return
+        self.ctx.surface.download(SURFACE_FILE, mesh_bytes(r.vertices, r.faces, "stl"))
+        self.state.say(f"Workspace surface saved to: {SURFACE_FILE} ({len(r.faces):,} triangles)")
 
     def _draw(self, result: WorkspaceResult) -> None:
         """Replace the drawn surface and points (none for an empty workspace)."""

@@ -21,15 +21,21 @@ from ..analysis.accuracy import DEFAULT_PISTON_SIGMA
 from ..analysis.orientation import yaw_range
 from ..analysis.study import MAX_STUDY_DESIGNS, STUDY_COLUMNS, design_study
 from ..analysis.workspace import MAX_RESOLUTION, constant_orientation_workspace
+from ..analysis.workspace_surface import workspace_surface
+from ..io.meshfile import MESH_FORMATS, mesh_format, write_mesh
 from .common import UsageError, add_design_arguments, add_engine_arguments, design_from, emit
 
 _WORKSPACE_EPILOG = f"""\
 The grid has RESOLUTION^3 nodes (4 to {MAX_RESOLUTION}; 256 takes about a minute); the volume
 is in the design unit cubed, its error estimate on the safe side.
 
+With --mesh the surface around the reachable grid nodes is written too, for CAD and mesh
+tools; exit code 1 when nothing is reachable, so no surface is written.
+
 examples:
   hybridpm workspace --inner-radius 1000 --outer-radius 1500 --stroke 2000
-  hybridpm workspace --design machine.json --orientation 10 0 0 --resolution 96 --json"""
+  hybridpm workspace --design machine.json --orientation 10 0 0 --resolution 96 --json
+  hybridpm workspace --inner-radius 1000 --outer-radius 1500 --mesh workspace.stl"""
 
 _STUDY_EPILOG = f"""\
 Every pair of radii with outer > inner is one design (at most {MAX_STUDY_DESIGNS:,} pairs);
@@ -69,6 +75,13 @@ def register(sub) -> None:
         help=f"grid nodes per axis, 4 to {MAX_RESOLUTION} (default 64)",
     )
     _add_limit_arguments(ws)
+    ws.add_argument(
+        "--mesh",
+        metavar="FILE",
+        help="also write the workspace's surface to FILE ("
+        + ", ".join(f".{f}" for f in MESH_FORMATS)
+        + "; in the design unit)",
+    )
     ws.add_argument("--json", action="store_true", help="print JSON")
     ws.set_defaults(run=_run_workspace)
 
@@ -122,6 +135,10 @@ def _add_limit_arguments(parser: argparse.ArgumentParser) -> None:
 
 def _run_workspace(args) -> int:
     design = design_from(args)
+    if args.mesh is not None:  # a bad name or folder fails before the work, not after it
+        mesh_format(args.mesh)
+        if not Path(args.mesh).parent.is_dir():
+            raise UsageError(f"cannot write to {args.mesh}: no folder {Path(args.mesh).parent}")
     rpy = np.radians(args.orientation)
     ws = constant_orientation_workspace(
         design, rpy, args.resolution, leg_radius=args.leg_radius, stewart=args.stewart
@@ -149,8 +166,20 @@ def _run_workspace(args) -> int:
         f"yaw range at (0, 0, {design.stroke:g}): {yaw[0]:.2f} .. {yaw[1]:.2f} deg"
         + (" (full turn)" if yr.full else ""),
     ]
+    code = 0
+    if args.mesh is not None:
+        vertices, faces = workspace_surface(ws)
+        if len(faces):
+            path = Path(args.mesh)
+            _written_to(path, lambda: write_mesh(path, vertices, faces))
+            payload["mesh"] = str(path)
+            lines.append(f"surface: {len(faces):,} triangles written to {path}")
+        else:
+            payload["mesh"] = None
+            lines.append("surface: none written, nothing is reachable")
+            code = 1
     emit(payload, args.json, "\n".join(lines))
-    return 0
+    return code
 
 
 class TextProgress:

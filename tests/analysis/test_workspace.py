@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 import pytest
+import trimesh
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from scipy.integrate import quad
@@ -25,6 +26,7 @@ from hybridpm.analysis.limits import check_limits, default_leg_radius
 from hybridpm.analysis.orientation import orientation_workspace, tilt_limits, tilt_poses, yaw_range
 from hybridpm.analysis.study import STUDY_COLUMNS, design_study
 from hybridpm.analysis.workspace import BISECTION_STEPS, constant_orientation_workspace, search_box
+from hybridpm.analysis.workspace_surface import workspace_surface
 from hybridpm.cli.main import main
 from hybridpm.model.pose import euler_from_matrix, platform_anchors, rotation_matrix
 
@@ -532,6 +534,29 @@ def test_cli_workspace_bad_input(capsys):
     assert main(argv + ["--resolution", "2"]) == 2
     assert "resolution" in capsys.readouterr().err
     assert main(["workspace", "--inner-radius", "1500", "--outer-radius", "1000"]) == 2
+
+
+def test_cli_workspace_writes_its_surface_and_refuses_a_bad_mesh_file(tmp_path, capsys):
+    argv = ["workspace", "--inner-radius", "1000", "--outer-radius", "1500", "--resolution", "16"]
+    path = tmp_path / "ws.ply"
+    assert main(argv + ["--mesh", str(path), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["mesh"] == str(path)
+    ws = constant_orientation_workspace(DEFAULT, resolution=16)
+    vertices, faces = workspace_surface(ws)
+    back = trimesh.load(path, process=False)
+    np.testing.assert_allclose(back.vertices, vertices, rtol=1e-6)  # float32 in the file
+    np.testing.assert_array_equal(back.faces, faces)
+    # The surface runs within a cell of the boundary: its volume is the workspace's to within
+    # that boundary layer.
+    assert abs(back.volume - out["volume"]) <= back.area * float(np.max(ws.cell))
+    for bad, why in ((tmp_path / "ws.step", "a mesh file ends in"), (tmp_path / "no/ws.stl", "no folder")):  # fmt: skip
+        assert main(argv + ["--mesh", str(bad)]) == 2
+        assert why in capsys.readouterr().err and not bad.exists()
+    # Nothing reachable: no surface, exit code 1.
+    empty = tmp_path / "empty.stl"
+    assert main([*argv[:5], "--resolution", "8", "--orientation", "80", "0", "0", "--mesh", str(empty)]) == 1  # fmt: skip
+    assert "nothing is reachable" in capsys.readouterr().out and not empty.exists()
 
 
 def test_cli_design_study_writes_csv_and_plots(tmp_path, capsys):

@@ -5,25 +5,34 @@ closed form of the home orientation)."""
 
 from __future__ import annotations
 
+import io
 import math
 import time
-from collections import Counter
 
 import numpy as np
+import pytest
+import trimesh
 from browser import wait_for
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from scipy import ndimage
-from sessions import typed, wait
-from support import DEFAULT, reachable_poses
+from sessions import press, typed, wait
+from support import DEFAULT, assert_closed_and_oriented, enclosed_volume, reachable_poses
 from viser.transforms import SO3
 
 from app.views.accuracy import ELLIPSOID_SIZE, AccuracyView
 from app.views.construction import ConstructionView
 from app.views.figures import PLOT_SAMPLES, FiguresView
 from app.views.pose import PoseView
-from app.views.shapes import boundary_surface, exaggeration
-from app.views.workspace import MM3_PER_M3, YAW_INTERVAL, YAW_STEPS, WorkspaceView, YawRangeView
+from app.views.shapes import exaggeration
+from app.views.workspace import (
+    MM3_PER_M3,
+    SURFACE_FILE,
+    YAW_INTERVAL,
+    YAW_STEPS,
+    WorkspaceView,
+    YawRangeView,
+)
 from hybridpm import inverse_kinematics
 from hybridpm.analysis.accuracy import error_ellipsoid
 from hybridpm.analysis.limits import check_limits
@@ -46,19 +55,6 @@ def compute(panel) -> None:
 def set_design(session, **fields) -> None:
     for field, value in fields.items():
         typed(session, session.view(ConstructionView).boxes[field], value)
-
-
-def enclosed_volume(vertices: np.ndarray, faces: np.ndarray) -> float:
-    a, b, c = (vertices[faces[:, k]] for k in range(3))
-    return float(np.einsum("ij,ij->i", a, np.cross(b, c)).sum() / 6.0)
-
-
-def assert_closed_and_oriented(faces: np.ndarray) -> None:
-    """Every directed edge a->b is matched by as many b->a: closed, consistently oriented."""
-    edges = Counter(
-        map(tuple, np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]))
-    )
-    assert all(edges[(b, a)] == count for (a, b), count in edges.items())
 
 
 def test_the_shown_workspace_is_the_cores_and_progress_reaches_100(session):
@@ -133,6 +129,28 @@ def test_every_point_of_the_cloud_passes_the_limits_and_the_surface_encloses_the
     np.testing.assert_array_equal(panel.surface.vertices, result.vertices.astype(np.float32))
 
 
+def test_the_drawn_surface_downloads_as_an_stl_of_it_in_mm(session, recorded):
+    panel = session.view(WorkspaceView)
+    assert panel.save_button.disabled
+    panel.save_surface()  # nothing computed yet: said, nothing downloaded
+    assert "No surface to save" in session.state.log[-1] and recorded.downloads == []
+    panel.resolution.value = FAST
+    compute(panel)
+    assert not panel.save_button.disabled
+    press(panel.save_button)
+    ((name, data),) = recorded.downloads
+    assert name == SURFACE_FILE and SURFACE_FILE in session.state.log[-1]
+    back = trimesh.load(io.BytesIO(data), file_type="stl", process=False)
+    r = panel.result
+    corners = r.vertices[r.faces]  # mm, as drawn
+    np.testing.assert_allclose(back.vertices[back.faces], corners, rtol=1e-6)
+    assert back.volume == pytest.approx(enclosed_volume(r.vertices, r.faces), rel=1e-6)
+    # Tilted beyond the joints' cones: an empty workspace has no surface to save.
+    session.state.set_pose(np.array([0.0, 0.0, 2000.0, math.radians(80.0), 0.0, 0.0]))
+    compute(panel)
+    assert panel.save_button.disabled
+
+
 def test_an_empty_workspace_says_so_and_draws_nothing(session):
     panel = session.view(WorkspaceView)
     panel.resolution.value = FAST
@@ -191,32 +209,6 @@ def test_the_option_recomputes_when_the_construction_changes(session):
     panel.auto.value = False
     set_design(session, outer_radius=1500.0, stroke=2000.0)
     assert session.state.design == DEFAULT
-
-
-def _cube_grid(n: int, lo: float = -1.0, hi: float = 1.0) -> tuple:
-    h = (hi - lo) / n
-    axis = lo + (np.arange(n) + 0.5) * h
-    return (axis, axis, axis), np.stack(np.meshgrid(axis, axis, axis, indexing="ij"), -1)
-
-
-@settings(max_examples=25, deadline=None)
-@given(
-    n=st.integers(12, 28),
-    centre=st.tuples(*[st.floats(-0.2, 0.2)] * 3),
-    semi=st.tuples(*[st.floats(0.3, 0.75)] * 3),
-)
-def test_boundary_surface_of_an_ellipsoid_is_closed_and_encloses_its_volume(n, centre, semi):
-    axes, grid = _cube_grid(n)
-    inside = np.sum(((grid - centre) / semi) ** 2, axis=-1) < 1.0
-    vertices, faces = boundary_surface(inside, axes)
-    assert_closed_and_oriented(faces)
-    h = 2.0 / n
-    # Every vertex lies within a cell diagonal of the true boundary.
-    radial = np.sqrt(np.sum(((vertices - centre) / semi) ** 2, axis=-1))
-    assert np.all(np.abs(radial - 1.0) * min(semi) <= math.sqrt(3) * h)
-    exact = 4.0 / 3.0 * math.pi * np.prod(semi)
-    area = 4.0 * math.pi * max(semi) ** 2
-    assert abs(enclosed_volume(vertices, faces) - exact) < 0.5 * h * area
 
 
 # ------------------------------------------------------------------ accuracy
