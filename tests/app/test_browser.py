@@ -10,6 +10,7 @@ from io import BytesIO
 
 import numpy as np
 import pytest
+import trimesh
 from browser import (
     VIEWPORT,
     body,
@@ -25,7 +26,7 @@ from PIL import Image
 
 from app.views.actuators import ActuatorsView
 from app.views.dynamics import DynamicsView
-from app.views.workspace import WorkspaceView
+from app.views.workspace import SURFACE_FILE, WorkspaceView
 from hybridpm import Design
 from hybridpm.io.statecode import encode_state
 
@@ -176,6 +177,12 @@ def test_the_analysis_tabs_draw_their_results(ui):
     wait_for(lambda: workspace.result is not None, timeout=60, what="the workspace")
     nodes = ["/workspace/points", "/workspace/surface", "/accuracy/ellipsoid"]
     wait_for(lambda: has_scene_nodes(page, nodes), what="the workspace and ellipsoid nodes")
+    # Its surface downloads as the STL of what is drawn.
+    with page.expect_download(timeout=20000) as info:
+        page.get_by_role("button", name="Save surface (STL)").click()
+    assert info.value.suggested_filename == SURFACE_FILE
+    stl = trimesh.load(info.value.path(), file_type="stl", process=False)
+    assert len(stl.faces) == len(workspace.result.faces) > 0
     # Hidden again, as the shared page's later tests (a picture) expect the mechanism in view.
     page.get_by_role("checkbox", name="Show workspace").uncheck()
     wait_for(lambda: not workspace.show.value, what="the workspace hidden")
