@@ -82,6 +82,8 @@ from .defaults import LOOPBACK_HOSTS
 
 #: The app's own script, added to the page (keyboard shortcuts and page helpers).
 CLIENT_SCRIPT = (Path(__file__).parent / "client.js").read_text(encoding="utf-8")
+#: The browser tab's title (viser's page says "Viser").
+PAGE_TITLE = "hybridpm"
 #: Name of the cookie that carries the token after the first request.
 TOKEN_COOKIE = "hybridpm_token"
 
@@ -91,10 +93,12 @@ def _hash(script: str) -> str:
 
 
 def _page() -> tuple[bytes, list[str]]:
-    """viser's page with the app's script added, and the hashes of its inline scripts."""
+    """viser's page with the app's title and script added, and the hashes of its inline
+    scripts."""
     root = Path(viser.__file__).parent / "client" / "build" / "index.html"
     html = root.read_text(encoding="utf-8")
     scripts = [m.group(1) for m in re.finditer(r"<script[^>]*>(.*?)</script>", html, re.S)]
+    html = re.sub(r"<title>.*?</title>", f"<title>{PAGE_TITLE}</title>", html, count=1, flags=re.S)
     html = html.replace("</head>", f"<script>{CLIENT_SCRIPT}</script></head>", 1)
     return html.encode("utf-8"), [_hash(s) for s in [*scripts, CLIENT_SCRIPT]]
 

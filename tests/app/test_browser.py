@@ -27,6 +27,7 @@ from PIL import Image
 from app.views.actuators import ActuatorsView
 from app.views.dynamics import DynamicsView
 from app.views.workspace import SURFACE_FILE, WorkspaceView
+from app.viser_hooks import PAGE_TITLE
 from hybridpm import Design
 from hybridpm.io.statecode import encode_state
 
@@ -50,6 +51,7 @@ def has_scene_nodes(page, names: list[str]) -> bool:
 
 def test_the_page_loads_without_errors_and_draws_the_mechanism(ui):
     page, session = ui
+    assert page.title() == PAGE_TITLE == "hybridpm"  # the browser tab's, not viser's
     names = [
         "/platform",
         "/platform/plate",
