@@ -87,7 +87,8 @@ matters most.
 pose, tool frame, mode and tab in a new tab; the *Share code* holds the same state.
 
 **Workspace**: the reachable positions at the current orientation, with their volume, the
-accuracy ellipsoid at the platform and the yaw range.
+accuracy ellipsoid at the platform and the yaw range; *Save surface (STL)* downloads the
+workspace's surface (in mm) for a CAD tool.
 
 **3D view**: drag to orbit, scroll to zoom, right-drag to pan. The motors sit on the
 first axes of the U-joints of the inner legs (radial in the thesis design); a piston's rod
