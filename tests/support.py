@@ -1,8 +1,10 @@
-"""Shared test data: the thesis designs, random well-posed poses, perturbed machines; and the
-checks of a triangle surface (closed and oriented, the volume it encloses)."""
+"""Shared test data: the thesis designs, random well-posed poses, perturbed machines; the
+checks of a triangle surface (closed and oriented, the volume it encloses); the sub-commands
+of a command-line parser."""
 
 from __future__ import annotations
 
+import argparse
 from collections import Counter
 
 import numpy as np
@@ -129,3 +131,8 @@ def assert_closed_and_oriented(faces: np.ndarray) -> None:
         map(tuple, np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]))
     )
     assert all(edges[(b, a)] == count for (a, b), count in edges.items())
+
+
+def subcommands(parser: argparse.ArgumentParser) -> dict[str, argparse.ArgumentParser]:
+    """The sub-command parsers of a command-line parser, by name, in the order it lists them."""
+    return next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction)).choices

@@ -7,7 +7,7 @@ import sys
 
 import numpy as np
 import pytest
-from support import DEFAULT, perturbed
+from support import DEFAULT, perturbed, subcommands
 
 from hybridpm import Design, inverse_kinematics, leg_joints
 from hybridpm.cli.main import COMMANDS, build_parser, main
@@ -186,22 +186,19 @@ def test_console_script_runs_as_a_program():
     assert json.loads(proc.stdout)["pistons"] == [2000.0, 2000.0, 2000.0]
 
 
-def _choices(parser) -> list[str]:
-    (sub,) = (a for a in parser._actions if a.choices and a.dest == "command")
-    return list(sub.choices)
-
-
 def test_the_command_table_names_the_module_that_registers_each_command():
-    assert _choices(build_parser()) == list(COMMANDS)  # the help's order is the table's
+    assert list(subcommands(build_parser())) == list(COMMANDS)  # the help's order is the table's
     for command, module in COMMANDS.items():
         siblings = [c for c, m in COMMANDS.items() if m == module]
-        assert _choices(build_parser(command)) == siblings, command
+        assert list(subcommands(build_parser(command))) == siblings, command
 
 
 def test_a_command_imports_only_its_own_module():
     # The optimiser's and the calibration's modules (numba, pymoo) and scipy.optimize would
     # cost every ik about a second.
-    script = "import sys; from hybridpm.cli.main import main; main(sys.argv[1:]); print(*sys.modules)"
+    script = (
+        "import sys; from hybridpm.cli.main import main; main(sys.argv[1:]); print(*sys.modules)"
+    )
     argv = sh("ik --inner-radius 1000 --outer-radius 1500 --pose 0 0 2000 0 0 0 --json")
     proc = subprocess.run(
         [sys.executable, "-c", script, *argv], capture_output=True, text=True, check=True

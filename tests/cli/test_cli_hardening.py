@@ -3,13 +3,13 @@ example for every sub-command, --version, negative numbers in exponent form, eve
 input one line with exit code 2 (never a traceback, a hang or a MemoryError), valid JSON
 and no numpy warning (RuntimeWarnings are errors in this module)."""
 
-import argparse
 import json
 import os
 from importlib.metadata import version
 
 import numpy as np
 import pytest
+from support import subcommands
 
 from hybridpm import Design, inverse_kinematics
 from hybridpm.cli import kinematics
@@ -38,15 +38,9 @@ def strict_json(text: str):
     return json.loads(text, parse_constant=refuse)
 
 
-def _subcommands():
-    parser = build_parser()
-    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
-    return parser, sub.choices
-
-
-@pytest.mark.parametrize("name", sorted(_subcommands()[1]))
+@pytest.mark.parametrize("name", sorted(subcommands(build_parser())))
 def test_every_subcommand_has_plain_help_a_description_and_an_example(name, capsys):
-    sub = _subcommands()[1][name]
+    sub = subcommands(build_parser())[name]
     if name == "serve":  # its options and help are the app's own
         with pytest.raises(SystemExit):
             main(["serve", "--help"])

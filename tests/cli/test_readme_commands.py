@@ -3,12 +3,12 @@ those that need no file of the user's run as written."""
 
 from __future__ import annotations
 
-import argparse
 import re
 import shlex
 from pathlib import Path
 
 import pytest
+from support import subcommands
 
 from hybridpm.cli.main import build_parser, main
 
@@ -30,14 +30,8 @@ NOT_RUN = {
 }
 
 
-def _subcommands() -> dict[str, argparse.ArgumentParser]:
-    parser = build_parser()
-    action = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
-    return action.choices
-
-
 def test_the_table_lists_every_sub_command_once():
-    assert sorted(ROWS) == sorted(_subcommands())
+    assert sorted(ROWS) == sorted(subcommands(build_parser()))
     assert set(NOT_RUN) <= set(ROWS)
 
 
